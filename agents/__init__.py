@@ -1,0 +1,1 @@
+"""Controllers for CraneWind-v0 (issue #4)."""

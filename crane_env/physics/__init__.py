@@ -1,0 +1,17 @@
+"""The physics core: pure array functions over packed parameters, numba-compiled where hot.
+
+One module per concept, imports running one way (params → rotation, kinematics, actuators,
+aerodynamics → dynamics → integrators):
+
+* :mod:`.params` — validated parameter dataclasses and the packed array the compiled code reads;
+* :mod:`.rotation` — quaternions and Bryant angles;
+* :mod:`.kinematics` — boom-tip position, velocity and acceleration;
+* :mod:`.actuators` — rate-limited joint drives and joint limits;
+* :mod:`.aerodynamics` — effective area and drag;
+* :mod:`.dynamics` — the Newton–Euler right-hand side of the load, tension, energy;
+* :mod:`.integrators` — fixed-step RK4 (numba) and adaptive DOP853 (scipy) over that one RHS.
+"""
+
+from .params import JOINT_NAMES, CraneParams, LoadParams, pack_model
+
+__all__ = ["CraneParams", "LoadParams", "JOINT_NAMES", "pack_model"]

@@ -1,0 +1,336 @@
+"""Two integrators over the one right-hand side :func:`dynamics.rhs`.
+
+* :func:`rk4_period` — fixed-step classical RK4 compiled with numba, ``n_sub`` sub-steps aligned to one
+  control period (inside which the joint motion is an exact quadratic), no Python objects, no
+  allocation. The hot path of the environments.
+* :func:`integrate_accurate` — scipy's adaptive DOP853 with settable tolerances, restarted at every
+  change of the joint accelerations or of the wind (where the right-hand side jumps), with terminal
+  event for a slack rope.
+
+Failure codes returned by both: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope tension went negative),
+``FAIL_NONFINITE`` (the state stopped being finite, e.g. the rope reached the horizontal).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.integrate import solve_ivp
+
+from .actuators import joints_at, plan_accelerations
+from .dynamics import AUX_SIZE, AUX_TENSION, OBS_SIZE, STATE_SIZE, WORK_SIZE, mechanical_energy, observe, rhs
+
+__all__ = [
+    "FAIL_NONE",
+    "FAIL_SLACK",
+    "FAIL_NONFINITE",
+    "FAILURE_NAMES",
+    "plan_joint_trajectory",
+    "rk4_period",
+    "rollout_rk4",
+    "integrate_accurate",
+    "AccurateSolution",
+    "evaluate_samples",
+]
+
+FAIL_NONE = 0
+FAIL_SLACK = 1
+FAIL_NONFINITE = 2
+FAILURE_NAMES = {FAIL_NONE: None, FAIL_SLACK: "slack_rope", FAIL_NONFINITE: "non_finite"}
+
+
+@njit(cache=True)
+def plan_joint_trajectory(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    commands: np.ndarray,
+    max_speed: np.ndarray,
+    max_acc: np.ndarray,
+    limit_lo: np.ndarray,
+    limit_hi: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint states at every period start and the constant accelerations of each period.
+
+    Args:
+        q_start, qd_start: joints and joint velocities at t = 0.
+        commands: (N, 4) normalised velocity commands, one row per control period.
+        max_speed, max_acc, limit_lo, limit_hi: per-joint drive limits and bounds.
+        dt: control period (s).
+
+    Returns:
+        ``q`` (N+1, 4), ``qd`` (N+1, 4) at the period starts and ``qdd`` (N, 4).
+    """
+    n = commands.shape[0]
+    q = np.empty((n + 1, 4))
+    qd = np.empty((n + 1, 4))
+    qdd = np.empty((n, 4))
+    q[0] = q_start
+    qd[0] = qd_start
+    for k in range(n):
+        plan_accelerations(q[k], qd[k], commands[k], max_speed, max_acc, limit_lo, limit_hi, dt, qdd[k])
+        joints_at(dt, q[k], qd[k], qdd[k], q[k + 1], qd[k + 1])
+    return q, qd, qdd
+
+
+@njit(cache=True)
+def rk4_period(
+    y: np.ndarray,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
+    k: np.ndarray,
+    aux: np.ndarray,
+    work: np.ndarray,
+) -> int:
+    """Advance ``y`` in place over one control period of length ``dt`` with ``n_sub`` RK4 sub-steps.
+
+    Args:
+        y: state (``STATE_SIZE``), updated in place; its quaternion is renormalised each sub-step.
+        q0, qd0, qdd: joints at the period's start and the period's constant joint accelerations.
+        wind: wind velocity at the load (m/s), held over the period.
+        model: packed parameters.
+        k: scratch (5, ``STATE_SIZE``); aux: scratch (``AUX_SIZE``); work: scratch (``WORK_SIZE``).
+
+    Returns:
+        a failure code (``FAIL_*``). On failure ``y`` holds the last sub-step's result.
+    """
+    h = dt / n_sub
+    k1, k2, k3, k4, yt = k[0], k[1], k[2], k[3], k[4]
+    n = y.shape[0]
+    failure = FAIL_NONE
+    for j in range(n_sub):
+        tau = j * h
+        rhs(tau, y, q0, qd0, qdd, wind, model, k1, aux, work)
+        lam_min = aux[AUX_TENSION]
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * h * k1[i]
+        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k2, aux, work)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * h * k2[i]
+        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k3, aux, work)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + h * k3[i]
+        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k4, aux, work)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        finite = True
+        for i in range(n):
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            finite = finite and math.isfinite(y[i])
+        if not finite or not math.isfinite(lam_min):
+            return FAIL_NONFINITE
+        norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
+        for i in range(4, 8):
+            y[i] /= norm
+        if lam_min < 0.0 and failure == FAIL_NONE:
+            failure = FAIL_SLACK
+    return failure
+
+
+@njit(cache=True)
+def rollout_rk4(
+    y0: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    winds: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
+) -> tuple[np.ndarray, int, int]:
+    """Integrate a planned joint trajectory period by period with :func:`rk4_period`.
+
+    Args:
+        y0: initial state; q, qd, qdd: from :func:`plan_joint_trajectory`; winds: (N, 3) wind per period.
+
+    Returns:
+        ``states`` (N+1, STATE_SIZE) at the period ends (rows after a failure are NaN), the failure
+        code and the number of periods completed.
+    """
+    n = qdd.shape[0]
+    states = np.full((n + 1, STATE_SIZE), np.nan)
+    y = y0.copy()
+    states[0] = y
+    k = np.empty((5, STATE_SIZE))
+    aux = np.empty(AUX_SIZE)
+    work = np.empty(WORK_SIZE)
+    for p in range(n):
+        code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux, work)
+        if code != FAIL_NONE:
+            return states, code, p
+        states[p + 1] = y
+    return states, FAIL_NONE, n
+
+
+@dataclass(frozen=True)
+class AccurateSolution:
+    """States at requested times from :func:`integrate_accurate`.
+
+    Attributes:
+        times: sample times reached (s).
+        states: (len(times), STATE_SIZE) states there.
+        periods: index of the control period whose accelerations apply at each sample (left limit).
+        failure: failure code; on failure the samples stop before it and ``failure_time`` says when.
+        failure_time: time of the failure (s), NaN if none.
+        n_rhs: right-hand-side evaluations made by the solver.
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    periods: np.ndarray
+    failure: int
+    failure_time: float
+    n_rhs: int
+
+
+def _segments(qdd: np.ndarray, winds: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs of periods with identical accelerations and wind: the RHS is smooth inside each."""
+    change = np.any(qdd[1:] != qdd[:-1], axis=1) | np.any(winds[1:] != winds[:-1], axis=1)
+    starts = np.concatenate(([0], np.flatnonzero(change) + 1))
+    ends = np.concatenate((starts[1:], [len(qdd)]))
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def integrate_accurate(
+    y0: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    winds: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    sample_times: np.ndarray,
+    *,
+    method: str = "DOP853",
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    max_step: float = math.inf,
+    events: bool = True,
+    progress: object | None = None,
+) -> AccurateSolution:
+    """Integrate a planned joint trajectory with an adaptive scipy solver, restarted at each jump.
+
+    Args:
+        y0: initial state; q, qd, qdd: from :func:`plan_joint_trajectory`; winds: (N, 3) wind per period.
+        model: packed parameters; dt: control period (s).
+        sample_times: increasing times in [0, N·dt] (s) at which to report the state.
+        method, rtol, atol, max_step: passed to :func:`scipy.integrate.solve_ivp`.
+        events: stop at a slack rope (tension < 0; a terminal event).
+        progress: optional object with ``update(n)`` called with the periods done per segment.
+    """
+    sample_times = np.asarray(sample_times, dtype=float)
+    dy = np.empty(STATE_SIZE)
+    aux = np.empty(AUX_SIZE)
+    work = np.empty(WORK_SIZE)
+    out_t: list[float] = []
+    out_y: list[np.ndarray] = []
+    y = np.array(y0, dtype=float)
+    n_rhs = 0
+    t_end_total = len(qdd) * dt
+    if sample_times.size and (sample_times[0] < -1e-12 or sample_times[-1] > t_end_total + 1e-9):
+        raise ValueError("sample_times: must lie within the planned trajectory")
+    if sample_times.size and sample_times[0] <= 1e-12:
+        out_t.append(float(sample_times[0]))
+        out_y.append(y.copy())
+    for start, end in _segments(qdd, winds):
+        t0, t1 = start * dt, end * dt
+        q0, qd0, a, w = q[start], qd[start], qdd[start], winds[start]
+
+        def f(tau: float, yy: np.ndarray) -> np.ndarray:
+            rhs(tau, yy, q0, qd0, a, w, model, dy, aux, work)
+            return dy.copy()
+
+        def slack(tau: float, yy: np.ndarray) -> float:
+            rhs(tau, yy, q0, qd0, a, w, model, dy, aux, work)
+            return aux[AUX_TENSION]
+
+        slack.terminal = True  # type: ignore[attr-defined]
+        slack.direction = -1  # type: ignore[attr-defined]
+        # a rope reaching the horizontal makes the RHS NaN: the solver then stops with status -1
+        inside = sample_times[(sample_times > t0 + 1e-12) & (sample_times <= t1 + 1e-9)]
+        rel = np.minimum(inside - t0, t1 - t0)
+        # always end on the segment's end, the restart point of the next segment
+        t_eval = rel if rel.size and rel[-1] == t1 - t0 else np.append(rel, t1 - t0)
+        sol = solve_ivp(
+            f,
+            (0.0, t1 - t0),
+            y,
+            method=method,
+            t_eval=t_eval,
+            rtol=rtol,
+            atol=atol,
+            max_step=max_step,
+            events=slack if events else None,
+        )
+        n_rhs += sol.nfev
+        for j in range(min(rel.size, sol.t.size)):
+            out_t.append(t0 + float(sol.t[j]))
+            out_y.append(sol.y[:, j].copy())
+        if sol.status != 0:
+            code = FAIL_NONFINITE
+            t_fail = t0 + (sol.t[-1] if sol.t.size else 0.0)
+            if sol.status == 1 and sol.t_events is not None and sol.t_events[0].size:
+                code, t_fail = FAIL_SLACK, t0 + float(sol.t_events[0][0])
+            return _solution(out_t, out_y, dt, code, t_fail, n_rhs)
+        y = sol.y[:, -1].copy()
+        if not np.all(np.isfinite(y)):
+            return _solution(out_t, out_y, dt, FAIL_NONFINITE, t1, n_rhs)
+        if progress is not None:
+            progress.update(end - start)  # type: ignore[attr-defined]
+    return _solution(out_t, out_y, dt, FAIL_NONE, math.nan, n_rhs)
+
+
+def _solution(
+    out_t: list[float], out_y: list[np.ndarray], dt: float, code: int, t_fail: float, n_rhs: int
+) -> AccurateSolution:
+    times = np.array(out_t)
+    # the period whose accelerations hold just before each sample (left limit; period 0 at t = 0)
+    periods = np.maximum(np.ceil(times / dt - 1e-9).astype(int) - 1, 0)
+    return AccurateSolution(times, np.array(out_y).reshape(-1, STATE_SIZE), periods, code, t_fail, n_rhs)
+
+
+@njit(cache=True)
+def evaluate_samples(
+    times: np.ndarray,
+    states: np.ndarray,
+    periods: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    winds: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Joints, observations, auxiliary outputs and energy at sampled states.
+
+    Each sample ``j`` lies in control period ``periods[j]``, whose accelerations are used.
+
+    Returns:
+        ``joints`` (n, 4), ``joint_velocities`` (n, 4), ``obs`` (n, OBS_SIZE), ``aux`` (n, AUX_SIZE),
+        ``energy`` (n,) in J.
+    """
+    n = times.shape[0]
+    joints = np.empty((n, 4))
+    joint_vel = np.empty((n, 4))
+    obs = np.empty((n, OBS_SIZE))
+    aux = np.empty((n, AUX_SIZE))
+    energy = np.empty(n)
+    dy = np.empty(STATE_SIZE)
+    work = np.empty(WORK_SIZE)
+    for j in range(n):
+        p = periods[j]
+        tau = times[j] - p * dt
+        joints_at(tau, q[p], qd[p], qdd[p], joints[j], joint_vel[j])
+        rhs(tau, states[j], q[p], qd[p], qdd[p], winds[p], model, dy, aux[j], work)
+        observe(states[j], joints[j], joint_vel[j], model, obs[j])
+        energy[j] = mechanical_energy(states[j], joints[j], joint_vel[j], model)
+    return joints, joint_vel, obs, aux, energy
