@@ -17,7 +17,6 @@ from .physics import dynamics as dyn
 from .physics.aerodynamics import effective_area
 from .physics.integrators import (
     FAIL_NONE,
-    FAIL_SLACK,
     FAILURE_NAMES,
     evaluate_samples,
     integrate_accurate,
@@ -28,7 +27,7 @@ from .physics.kinematics import tip_kinematics
 from .physics.params import CraneParams, LoadParams, pack_model
 from .physics.rotation import bryant_to_matrix, matrix_to_quat
 
-__all__ = ["simulate", "SimulationResult", "initial_state", "METHODS"]
+__all__ = ["simulate", "SimulationResult", "initial_state", "plan_open_loop", "OpenLoopPlan", "METHODS"]
 
 #: Integration methods of :func:`simulate`.
 METHODS = ("accurate", "rk4", "paper")
@@ -177,6 +176,83 @@ def _commands(controls: Controls, n: int, dt: float) -> np.ndarray:
     return np.clip(arr, -1.0, 1.0)
 
 
+@dataclass(frozen=True)
+class OpenLoopPlan:
+    """Everything the integrators need for one open-loop run (see :func:`plan_open_loop`).
+
+    Attributes:
+        y0: initial state; q, qd: joints and joint velocities at each period start, (N+1, 4);
+        qdd: each period's constant joint accelerations, (N, 4); winds: wind per period (m/s), (N, 3);
+        model: packed parameters; dt: control period (s).
+    """
+
+    y0: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    winds: np.ndarray
+    model: np.ndarray
+    dt: float
+
+
+def plan_open_loop(
+    controls: Controls = None,
+    *,
+    duration: float,
+    wind_speed: float = 0.0,
+    wind_direction: float = 0.0,
+    relative_wind: bool = True,
+    fixed_area: bool = False,
+    load: LoadParams | None = None,
+    crane: CraneParams | None = None,
+    initial_offset: Sequence[float] | None = None,
+    initial_velocity: Sequence[float] | None = None,
+    initial_bryant: Sequence[float] = (0.0, 0.0, 0.0),
+    initial_omega: Sequence[float] = (0.0, 0.0, 0.0),
+) -> OpenLoopPlan:
+    """Validate a run's inputs and plan its joint motion; the arguments are those of :func:`simulate`.
+
+    Raises:
+        ValueError: for invalid arguments, naming the argument.
+    """
+    load = LoadParams() if load is None else load
+    crane = CraneParams() if crane is None else crane
+    if not isinstance(load, LoadParams):
+        raise ValueError(f"load: expected LoadParams, got {type(load).__name__}")
+    if not isinstance(crane, CraneParams):
+        raise ValueError(f"crane: expected CraneParams, got {type(crane).__name__}")
+    dt = crane.control_period
+    n = _whole_periods(duration, dt, "duration")
+    if not (math.isfinite(wind_speed) and wind_speed >= 0):
+        raise ValueError(f"wind_speed: must be a finite speed >= 0 m/s, got {wind_speed!r}")
+    if not math.isfinite(wind_direction):
+        raise ValueError(f"wind_direction: must be finite, got {wind_direction!r}")
+    commands = _commands(controls, n, dt)
+    y0 = initial_state(
+        load, crane, offset=initial_offset, velocity=initial_velocity, bryant=initial_bryant, omega=initial_omega
+    )
+    wind = wind_speed * np.array([math.cos(wind_direction), math.sin(wind_direction), 0.0])
+    area = None
+    if fixed_area:
+        rot0 = bryant_to_matrix(*initial_bryant)
+        area = effective_area(
+            rot0, math.cos(wind_direction), math.sin(wind_direction), 0.0, load.length, load.width, load.height
+        )
+    model = pack_model(load, crane, relative_wind=relative_wind, fixed_area=area)
+    limits = crane.limits
+    q, qd, qdd = plan_joint_trajectory(
+        np.asarray(crane.start_pose),
+        np.zeros(4),
+        commands,
+        np.asarray(crane.max_speeds),
+        crane.max_accelerations,
+        np.ascontiguousarray(limits[:, 0]),
+        np.ascontiguousarray(limits[:, 1]),
+        dt,
+    )
+    return OpenLoopPlan(y0, q, qd, qdd, np.tile(wind, (n, 1)), model, dt)
+
+
 def simulate(
     controls: Controls = None,
     *,
@@ -228,20 +304,8 @@ def simulate(
     Raises:
         ValueError: for invalid arguments, naming the argument.
     """
-    load = LoadParams() if load is None else load
-    crane = CraneParams() if crane is None else crane
-    if not isinstance(load, LoadParams):
-        raise ValueError(f"load: expected LoadParams, got {type(load).__name__}")
-    if not isinstance(crane, CraneParams):
-        raise ValueError(f"crane: expected CraneParams, got {type(crane).__name__}")
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    dt = crane.control_period
-    n = _whole_periods(duration, dt, "duration")
-    if not (math.isfinite(wind_speed) and wind_speed >= 0):
-        raise ValueError(f"wind_speed: must be a finite speed >= 0 m/s, got {wind_speed!r}")
-    if not math.isfinite(wind_direction):
-        raise ValueError(f"wind_direction: must be finite, got {wind_direction!r}")
     if not (isinstance(sample_dt, (int, float)) and math.isfinite(sample_dt) and 0 < sample_dt <= duration):
         raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
     if not (isinstance(rk4_substeps, (int, np.integer)) and rk4_substeps >= 1):
@@ -249,31 +313,22 @@ def simulate(
     for name, tol in (("rtol", rtol), ("atol", atol)):
         if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"{name}: must be > 0, got {tol!r}")
-    commands = _commands(controls, n, dt)
-
-    y0 = initial_state(
-        load, crane, offset=initial_offset, velocity=initial_velocity, bryant=initial_bryant, omega=initial_omega
+    plan = plan_open_loop(
+        controls,
+        duration=duration,
+        wind_speed=wind_speed,
+        wind_direction=wind_direction,
+        relative_wind=relative_wind,
+        fixed_area=fixed_area,
+        load=load,
+        crane=crane,
+        initial_offset=initial_offset,
+        initial_velocity=initial_velocity,
+        initial_bryant=initial_bryant,
+        initial_omega=initial_omega,
     )
-    wind = wind_speed * np.array([math.cos(wind_direction), math.sin(wind_direction), 0.0])
-    area = None
-    if fixed_area:
-        rot0 = bryant_to_matrix(*initial_bryant)
-        area = effective_area(
-            rot0, math.cos(wind_direction), math.sin(wind_direction), 0.0, load.length, load.width, load.height
-        )
-    model = pack_model(load, crane, relative_wind=relative_wind, fixed_area=area)
-    winds = np.tile(wind, (n, 1))
-    limits = crane.limits
-    q, qd, qdd = plan_joint_trajectory(
-        np.asarray(crane.start_pose),
-        np.zeros(4),
-        commands,
-        np.asarray(crane.max_speeds),
-        crane.max_accelerations,
-        np.ascontiguousarray(limits[:, 0]),
-        np.ascontiguousarray(limits[:, 1]),
-        dt,
-    )
+    y0, q, qd, qdd, winds, model, dt = plan.y0, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, plan.dt
+    n = qdd.shape[0]
 
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     sample_times = np.arange(n_samples) * sample_dt
@@ -314,9 +369,6 @@ def simulate(
         code, t_fail, n_rhs = sol.failure, sol.failure_time, sol.n_rhs
 
     joints, joint_vel, obs, aux, energy = evaluate_samples(times, states, periods, q, qd, qdd, winds, model, dt)
-    if code == FAIL_NONE and aux.shape[0] and np.min(aux[:, dyn.AUX_TENSION]) < 0:
-        code = FAIL_SLACK  # e.g. an initial state that is already slack
-        t_fail = float(times[np.argmax(aux[:, dyn.AUX_TENSION] < 0)])
     failure = FAILURE_NAMES[code]
     if failure is not None:
         warnings.warn(f"simulate: stopped by {failure} at t = {t_fail:.3f} s", RuntimeWarning, stacklevel=2)

@@ -40,6 +40,8 @@ __all__ = [
     "rhs",
     "observe",
     "mechanical_energy",
+    "MAX_MODEL_SWAY",
+    "sway_margin",
 ]
 
 STATE_SIZE = 11
@@ -59,6 +61,17 @@ OBS_VEL_C = 12  # velocity of C (m/s)
 OBS_BRYANT = 15  # Bryant angles Ψ, ϑ, Φ (rad)
 OBS_SWAY = 18  # angle between the rope and the downward vertical (rad)
 OBS_SIZE = 19
+
+
+#: Largest sway the minimal coordinates are trusted to (rad): (ξ, η) are singular at the horizontal.
+MAX_MODEL_SWAY = math.radians(85.0)
+_SIN2_MAX_SWAY = math.sin(MAX_MODEL_SWAY) ** 2
+
+
+@njit(cache=True)
+def sway_margin(y: np.ndarray, rho: float) -> float:
+    """``ρ²·sin²(MAX_MODEL_SWAY) − ξ² − η²`` (m²): positive while the rope is inside the model's range."""
+    return rho * rho * _SIN2_MAX_SWAY - y[0] * y[0] - y[1] * y[1]
 
 
 @njit(cache=True)
@@ -239,10 +252,12 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
 
 
 @njit(cache=True)
-def mechanical_energy(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray) -> float:
-    """Kinetic plus potential energy of the load (J), potential measured from the ground (z = 0)."""
-    obs = np.empty(OBS_SIZE)
-    observe(y, q, qd, model, obs)
+def mechanical_energy(y: np.ndarray, obs: np.ndarray, model: np.ndarray) -> float:
+    """Kinetic plus potential energy of the load (J), potential measured from the ground (z = 0).
+
+    Args:
+        y: state; obs: its :func:`observe` output; model: packed parameters.
+    """
     rot = np.empty((3, 3))
     quat_to_matrix(y[4:8], rot)
     jx, jy, jz = _body_inverse_inertia(model)

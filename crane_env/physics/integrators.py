@@ -5,10 +5,11 @@
   allocation. The hot path of the environments.
 * :func:`integrate_accurate` — scipy's adaptive DOP853 with settable tolerances, restarted at every
   change of the joint accelerations or of the wind (where the right-hand side jumps), with terminal
-  event for a slack rope.
+  events for a slack rope and for the sway limit of the coordinates.
 
 Failure codes returned by both: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope tension went negative),
-``FAIL_NONFINITE`` (the state stopped being finite, e.g. the rope reached the horizontal).
+``FAIL_NONFINITE`` (the state stopped being finite), ``FAIL_SWAY_LIMIT`` (the rope swung past
+``dynamics.MAX_MODEL_SWAY``, near the horizontal, where the minimal coordinates are singular).
 """
 
 from __future__ import annotations
@@ -21,12 +22,23 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from .actuators import joints_at, plan_accelerations
-from .dynamics import AUX_SIZE, AUX_TENSION, OBS_SIZE, STATE_SIZE, WORK_SIZE, mechanical_energy, observe, rhs
+from .dynamics import (
+    AUX_SIZE,
+    AUX_TENSION,
+    OBS_SIZE,
+    STATE_SIZE,
+    WORK_SIZE,
+    mechanical_energy,
+    observe,
+    rhs,
+    sway_margin,
+)
 
 __all__ = [
     "FAIL_NONE",
     "FAIL_SLACK",
     "FAIL_NONFINITE",
+    "FAIL_SWAY_LIMIT",
     "FAILURE_NAMES",
     "plan_joint_trajectory",
     "rk4_period",
@@ -39,7 +51,13 @@ __all__ = [
 FAIL_NONE = 0
 FAIL_SLACK = 1
 FAIL_NONFINITE = 2
-FAILURE_NAMES = {FAIL_NONE: None, FAIL_SLACK: "slack_rope", FAIL_NONFINITE: "non_finite"}
+FAIL_SWAY_LIMIT = 3
+FAILURE_NAMES = {
+    FAIL_NONE: None,
+    FAIL_SLACK: "slack_rope",
+    FAIL_NONFINITE: "non_finite",
+    FAIL_SWAY_LIMIT: "sway_limit",
+}
 
 
 @njit(cache=True)
@@ -133,6 +151,9 @@ def rk4_period(
             y[i] /= norm
         if lam_min < 0.0 and failure == FAIL_NONE:
             failure = FAIL_SLACK
+        joints_at(tau + h, q0, qd0, qdd, work[0:4], work[4:8])
+        if sway_margin(y, work[3]) < 0.0:
+            return FAIL_SWAY_LIMIT
     return failure
 
 
@@ -224,7 +245,7 @@ def integrate_accurate(
         model: packed parameters; dt: control period (s).
         sample_times: increasing times in [0, N·dt] (s) at which to report the state.
         method, rtol, atol, max_step: passed to :func:`scipy.integrate.solve_ivp`.
-        events: stop at a slack rope (tension < 0; a terminal event).
+        events: stop at a slack rope (tension < 0) or past the sway limit (terminal events).
         progress: optional object with ``update(n)`` called with the periods done per segment.
     """
     sample_times = np.asarray(sample_times, dtype=float)
@@ -253,9 +274,15 @@ def integrate_accurate(
             rhs(tau, yy, q0, qd0, a, w, model, dy, aux, work)
             return aux[AUX_TENSION]
 
-        slack.terminal = True  # type: ignore[attr-defined]
-        slack.direction = -1  # type: ignore[attr-defined]
-        # a rope reaching the horizontal makes the RHS NaN: the solver then stops with status -1
+        def sway_limit(tau: float, yy: np.ndarray) -> float:
+            joints_at(tau, q0, qd0, a, work[0:4], work[4:8])
+            return sway_margin(yy, work[3])
+
+        for event in (slack, sway_limit):
+            event.terminal = True  # type: ignore[attr-defined]
+            event.direction = -1  # type: ignore[attr-defined]
+        if events and slack(0.0, y) < 0.0:  # an event needs a crossing: catch a segment starting slack
+            return _solution(out_t, out_y, dt, FAIL_SLACK, t0, n_rhs)
         inside = sample_times[(sample_times > t0 + 1e-12) & (sample_times <= t1 + 1e-9)]
         rel = np.minimum(inside - t0, t1 - t0)
         # always end on the segment's end, the restart point of the next segment
@@ -269,17 +296,19 @@ def integrate_accurate(
             rtol=rtol,
             atol=atol,
             max_step=max_step,
-            events=slack if events else None,
+            events=[slack, sway_limit] if events else None,
         )
         n_rhs += sol.nfev
-        for j in range(min(rel.size, sol.t.size)):
+        for j in range(min(rel.size, len(sol.t))):
             out_t.append(t0 + float(sol.t[j]))
             out_y.append(sol.y[:, j].copy())
         if sol.status != 0:
             code = FAIL_NONFINITE
-            t_fail = t0 + (sol.t[-1] if sol.t.size else 0.0)
-            if sol.status == 1 and sol.t_events is not None and sol.t_events[0].size:
-                code, t_fail = FAIL_SLACK, t0 + float(sol.t_events[0][0])
+            t_fail = t0 + (float(sol.t[-1]) if len(sol.t) else 0.0)
+            if sol.status == 1 and sol.t_events is not None:
+                for event_code, hits in zip((FAIL_SLACK, FAIL_SWAY_LIMIT), sol.t_events):
+                    if hits.size:
+                        code, t_fail = event_code, t0 + float(hits[0])
             return _solution(out_t, out_y, dt, code, t_fail, n_rhs)
         y = sol.y[:, -1].copy()
         if not np.all(np.isfinite(y)):
@@ -332,5 +361,5 @@ def evaluate_samples(
         joints_at(tau, q[p], qd[p], qdd[p], joints[j], joint_vel[j])
         rhs(tau, states[j], q[p], qd[p], qdd[p], winds[p], model, dy, aux[j], work)
         observe(states[j], joints[j], joint_vel[j], model, obs[j])
-        energy[j] = mechanical_energy(states[j], joints[j], joint_vel[j], model)
+        energy[j] = mechanical_energy(states[j], obs[j], model)
     return joints, joint_vel, obs, aux, energy
