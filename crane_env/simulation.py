@@ -306,13 +306,6 @@ def simulate(
     """
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    if not (isinstance(sample_dt, (int, float)) and math.isfinite(sample_dt) and 0 < sample_dt <= duration):
-        raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
-    if not (isinstance(rk4_substeps, (int, np.integer)) and rk4_substeps >= 1):
-        raise ValueError(f"rk4_substeps: must be an integer >= 1, got {rk4_substeps!r}")
-    for name, tol in (("rtol", rtol), ("atol", atol)):
-        if not (math.isfinite(tol) and tol > 0):
-            raise ValueError(f"{name}: must be > 0, got {tol!r}")
     plan = plan_open_loop(
         controls,
         duration=duration,
@@ -329,6 +322,13 @@ def simulate(
     )
     y0, q, qd, qdd, winds, model, dt = plan.y0, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, plan.dt
     n = qdd.shape[0]
+    if not (isinstance(sample_dt, (int, float)) and math.isfinite(sample_dt) and 0 < sample_dt <= duration):
+        raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
+    if not (isinstance(rk4_substeps, (int, np.integer)) and rk4_substeps >= 1):
+        raise ValueError(f"rk4_substeps: must be an integer >= 1, got {rk4_substeps!r}")
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if not (math.isfinite(tol) and tol > 0):
+            raise ValueError(f"{name}: must be > 0, got {tol!r}")
 
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     sample_times = np.arange(n_samples) * sample_dt
