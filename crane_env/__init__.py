@@ -1,6 +1,8 @@
 """crane-wind: a rotary crane carrying a box load in wind, as a validated model and an RL environment.
 
-The physics core lives in :mod:`crane_env.physics`; :func:`simulate` runs it open loop.
+The physics core lives in :mod:`crane_env.physics`; :func:`simulate` runs it open loop;
+``gymnasium.make("CraneWind-v0")`` (registered on import) wraps it as an environment and
+``gymnasium.make_vec("CraneWind-v0", num_envs=N)`` gives the native vector twin.
 """
 
 from .physics.params import JOINT_NAMES, CraneParams, LoadParams
@@ -8,6 +10,16 @@ from .scenarios import PAPER_CYCLE_DURATION, PAPER_PENDULUMS, PendulumCase, pape
 from .simulation import SimulationResult, initial_state, simulate
 
 __version__ = "0.1.0"
+
+from gymnasium.envs.registration import register as _register, registry as _registry
+
+if "CraneWind-v0" not in _registry:
+    _register(
+        id="CraneWind-v0",
+        entry_point="crane_env.envs.crane_wind:CraneWindEnv",
+        vector_entry_point="crane_env.envs.crane_wind_vector:CraneWindVectorEnv",
+        max_episode_steps=900,
+    )
 
 __all__ = [
     "CraneParams",

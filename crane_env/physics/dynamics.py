@@ -42,6 +42,7 @@ __all__ = [
     "mechanical_energy",
     "MAX_MODEL_SWAY",
     "sway_margin",
+    "cable_vector",
 ]
 
 STATE_SIZE = 11
@@ -75,7 +76,7 @@ def sway_margin(y: np.ndarray, rho: float) -> float:
 
 
 @njit(cache=True)
-def _cable(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
+def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
     """Cable vector s = P − Ω and its rate from the minimal coordinates (NaN once |(ξ, η)| >= ρ)."""
     xi, eta, dxi, deta = y[0], y[1], y[2], y[3]
     zz = rho * rho - xi * xi - eta * eta
@@ -148,7 +149,7 @@ def rhs(
     atip = work[14:17]
     tip_kinematics(q, qd, qdd, model[M_R0], model[M_H0], tip, vtip, atip)
     rho, drho, ddrho = q[3], qd[3], qdd[3]
-    sx, sy, sz, dsx, dsy, dsz = _cable(y, rho, drho)
+    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, rho, drho)
 
     rot = work[17:26].reshape((3, 3))
     quat_to_matrix(y[4:8], rot)
@@ -231,7 +232,7 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
     acc = np.empty(3)
     zero = np.zeros(4)
     tip_kinematics(q, qd, zero, model[M_R0], model[M_H0], tip, vtip, acc)
-    sx, sy, sz, dsx, dsy, dsz = _cable(y, q[3], qd[3])
+    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
     rot = np.empty((3, 3))
     quat_to_matrix(y[4:8], rot)
     h = model[M_ATTACH]

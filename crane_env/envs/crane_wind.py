@@ -1,0 +1,244 @@
+"""CraneWind-v0: bring a crane's swinging load to a target in stochastic wind."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import task
+from .episode import Episode, EnvOptions, draw_episode
+
+__all__ = ["CraneWindEnv", "info_from_buffer", "observation_space_for", "render_frame"]
+
+def observation_space_for(options: EnvOptions) -> spaces.Box:
+    """The observation space: float32 of the documented size and bounds (values are never NaN)."""
+    low, high = options.observation_bounds()
+    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+
+def _vec(buf: np.ndarray, start: int, n: int = 3) -> np.ndarray:
+    return buf[start : start + n].copy()
+
+
+def info_from_buffer(buf: np.ndarray) -> dict[str, Any]:
+    """The ``info`` dict of one environment from the kernel's info buffer (SI units).
+
+    The arrays are views of one private copy of the buffer, so later steps never change them.
+    """
+    b = buf.copy()
+    v = b.tolist()
+    code = int(v[task.I_FAILURE])
+    return {
+        "time": v[task.I_TIME],
+        "joints": b[task.I_JOINTS : task.I_JOINTS + 4],
+        "joint_velocities": b[task.I_JOINT_VEL : task.I_JOINT_VEL + 4],
+        "tip": b[task.I_TIP : task.I_TIP + 3],
+        "attachment": b[task.I_ATTACH : task.I_ATTACH + 3],
+        "load_com": b[task.I_COM : task.I_COM + 3],
+        "load_velocity": b[task.I_VEL_C : task.I_VEL_C + 3],
+        "bryant": b[task.I_BRYANT : task.I_BRYANT + 3],
+        "omega": b[task.I_OMEGA : task.I_OMEGA + 3],
+        "sway_angle": v[task.I_SWAY],
+        "cable_tension": v[task.I_TENSION],
+        "wind_velocity": b[task.I_WIND : task.I_WIND + 3],
+        "anemometer": b[task.I_ANEMOMETER : task.I_ANEMOMETER + 3],
+        "wind_force": b[task.I_FORCE : task.I_FORCE + 3],
+        "effective_area": v[task.I_AREA],
+        "target": b[task.I_TARGET : task.I_TARGET + 3],
+        "position_error": v[task.I_POS_ERR],
+        "reward_terms": {
+            "position": v[task.I_R_POSITION],
+            "sway": v[task.I_R_SWAY],
+            "sway_rate": v[task.I_R_SWAY_RATE],
+            "action_change": v[task.I_R_ACTION],
+        },
+        "failure": task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
+    }
+
+
+def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
+    """The renderer's view of one environment, from its info buffer."""
+    from ..physics.rotation import bryant_to_matrix
+    from ..rendering import RenderFrame
+
+    phi = float(buf[task.I_JOINTS])
+    crane = options.crane
+    code = int(buf[task.I_FAILURE])
+    return RenderFrame(
+        slew=phi,
+        boom_foot=np.array([-crane.boom_foot_offset * np.cos(phi), -crane.boom_foot_offset * np.sin(phi), crane.boom_foot_height]),
+        tip=_vec(buf, task.I_TIP),
+        boom_length=float(buf[task.I_JOINTS + 1]),
+        attachment=_vec(buf, task.I_ATTACH),
+        com=_vec(buf, task.I_COM),
+        rotation=bryant_to_matrix(*buf[task.I_BRYANT : task.I_BRYANT + 3]),
+        box_size=(episode.load.length, episode.load.width, episode.load.height),
+        target=_vec(buf, task.I_TARGET),
+        wind=_vec(buf, task.I_WIND),
+        sway_deg=float(np.degrees(buf[task.I_SWAY])),
+        time=float(buf[task.I_TIME]),
+        failure=task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
+    )
+
+
+class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
+    r"""A truck crane moves a 7 t box on a rope to a target while stochastic wind pushes it.
+
+    The physics is the validated 6-DOF model of :mod:`crane_env.physics` (rigid box on an inextensible
+    rope from the boom tip, drag on the box's projected area, rate-limited joint drives), stepped by
+    the numba RK4 core, two sub-steps per 0.1 s control period. Episodes last 900 steps (90 s).
+
+    ## Action Space
+
+    ``Box(-1, 1, (4,), float32)``: normalised velocity commands, scaled by the top speeds and followed
+    by the drives at most at top speed / 0.5 s. Out-of-range values are clipped; NaN or inf raises
+    ``ValueError`` without touching the state.
+
+    | Num | Action | Top speed |
+    |-----|--------|-----------|
+    | 0 | slew φ (+ counter-clockwise) | 0.18 rad/s |
+    | 1 | telescope r (+ extend) | 0.18 m/s |
+    | 2 | luff θ (+ lowers the boom; θ from the vertical) | 0.036 rad/s |
+    | 3 | winch ρ (+ pays out) | 0.27 m/s |
+
+    ## Observation Space
+
+    ``Box(low, high, (34,), float32)`` (32 without the anemometer, ``observe_wind=False``); world frame,
+    SI units, never NaN. The target pose (φ*, r*, θ*, ρ*) is the joint pose whose hanging load is at the
+    target. Bounds: the joint limits and top speeds; elsewhere ±100 m, ±50 m/s, ±π/2 rad, ±100 rad/s,
+    ±100 m/s, far outside normal operation (values are clipped to them).
+
+    | Num | Observation | Unit |
+    |-----|-------------|------|
+    | 0–3 | joints φ (wrapped to [−π, π)), r, θ, ρ | rad, m, rad, m |
+    | 4–7 | joint velocities | rad/s, m/s |
+    | 8–11 | joint pose minus target pose (φ wrapped) | rad, m |
+    | 12–14 | load centre of mass C minus target | m |
+    | 15–17 | velocity of C | m/s |
+    | 18–19 | sway in the x–z and y–z planes, ``atan2(ξ, −ζ)``, ``atan2(η, −ζ)`` of the rope P − Ω | rad |
+    | 20–21 | their rates | rad/s |
+    | 22–24 | the box's body z axis in the world (its tilt) | - |
+    | 25–27 | the box's body x axis in the world (its heading) | - |
+    | 28–30 | angular velocity of the box | rad/s |
+    | 31 | fraction of the episode left, 1 → 0 | - |
+    | 32–33 | anemometer at the boom tip: horizontal wind (x, y), tip motion removed | m/s |
+
+    ## Rewards
+
+    Per step, ``r = −0.1·d − 2·s² − 1·ṡ² − 0.01·|a − a_prev|²`` with ``d`` the distance of C to the target
+    (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and ``a`` the clipped action.
+    Each term is in ``info["reward_terms"]``; the weights are the ``reward_weights`` argument. Hanging
+    still at the target scores 0; the paper's start, 15 m away, scores about −1.5 per step.
+
+    ## Starting State
+
+    The load hangs at rest straight below the boom tip, upright, joints at rest. ``scenario="paper"``:
+    the paper's start pose (φ, r, θ, ρ) = (0, 10 m, 60°, 5 m) and, as target, where the load hangs at
+    rest below the end pose of the paper's work cycle (3.51 rad, 13.51 m, 19.78°, 10.265 m).
+    ``scenario="random"``: start and target poses uniform in φ ∈ [−π, π), r ∈ [8, 20] m,
+    θ ∈ [15°, 75°], ρ ∈ [2, 15] m, with the box at least 0.5 m clear of the ground.
+
+    ## Episode End
+
+    Terminated on failure, named in ``info["failure"]``: ``"sway"`` (sway above 30°), ``"ground"``
+    (a corner of the box at or below z = 0), ``"slack_rope"`` (negative tension), ``"non_finite"``.
+    Truncated after 900 steps (90 s).
+
+    ## Arguments
+
+    ```python
+    gymnasium.make("CraneWind-v0", scenario="paper", wind_speed=(0.0, 20.0), wind_direction=None,
+                   turbulence_intensity=0.14, gusts=True, relative_wind=True, effective_area="variable",
+                   randomize_load=False, load=None, crane=None, observe_wind=True, render_mode=None)
+    ```
+
+    * ``wind_speed``: mean speed (m/s), a value or a (low, high) range drawn uniformly per episode.
+    * ``wind_direction``: direction the wind blows toward (rad from +x); None draws it uniformly.
+    * ``turbulence_intensity``, ``gusts``: IEC turbulence and extreme operating gusts (MODEL.md §4).
+    * ``relative_wind``: drag on the air speed relative to the load (True, damps) or on the wind alone.
+    * ``effective_area``: ``"variable"`` (exact projected area) or ``"fixed"`` (upright box, mean wind).
+    * ``randomize_load``: mass 2–12 t, edges 2–5 × 1–2 × 1–2 m, C_D 0.8–1.3, attached at the top face.
+    * ``load``, ``crane``: :class:`~crane_env.LoadParams`, :class:`~crane_env.CraneParams`.
+    * ``observe_wind``: include the anemometer in the observation.
+    * ``render_mode``: ``"rgb_array"`` or ``"human"`` (pygame).
+    * ``reward_weights``: override terms of the reward (keys ``position``, ``sway``, ``sway_rate``,
+      ``action_change``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
+      scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``rk4_substeps`` (2).
+
+    ``reset(seed=..., options=...)``: ``options`` may override ``scenario``, ``wind_speed``,
+    ``wind_direction``, ``turbulence_intensity`` and ``gusts`` for that episode.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        self.options = EnvOptions.create(**kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_space = observation_space_for(self.options)
+        self._config = self.options.config_array()
+        self._obs = np.zeros(self.options.observation_size, dtype=np.float32)
+        self._info = np.zeros(task.INFO_LEN)
+        self._scratch = np.zeros(task.SCRATCH_LEN)
+        self._action = np.zeros(4)
+        self._episode: Episode | None = None
+        self._done = False
+        self._renderer = None
+
+    @property
+    def episode(self) -> Episode:
+        """What the last reset drew (load, poses, target, wind); raises before the first reset."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._episode
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        episode_options = self.options.with_reset_options(options)
+        self._episode = draw_episode(self.np_random, episode_options)
+        ep = self._episode
+        code = task.reset_one(ep.state, ep.episode, ep.wind_series, self._config, self._obs, self._info, self._scratch)
+        if code != 0:
+            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
+        self._done = False
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), info_from_buffer(self._info)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        ep = self.episode
+        self._action[:] = np.asarray(action, dtype=np.float64).reshape(4)
+        reward, code = task.step_one(
+            ep.state, ep.episode, ep.wind_series, self._config, self._action, self._obs, self._info, self._scratch
+        )
+        if code == task.BAD_ACTION:
+            raise ValueError(f"action: must be finite, got {np.asarray(action).tolist()}")
+        terminated = code != 0
+        truncated = not terminated and int(ep.state[task.S_STEP]) >= self.options.max_episode_steps
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), float(reward), terminated, truncated, info_from_buffer(self._info)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from ..rendering import CraneRenderer
+
+        if self._renderer is None:
+            self._renderer = CraneRenderer(render_mode=self.render_mode, fps=self.metadata["render_fps"])
+        return self._renderer.render(render_frame(self._info, self.episode, self.options))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

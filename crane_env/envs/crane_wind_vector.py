@@ -1,0 +1,249 @@
+"""The native vector twin of CraneWind-v0: N environments stepped by one numba call.
+
+Sub-environment ``i`` behaves bitwise like a :class:`~crane_env.envs.CraneWindEnv` reset with seed
+``seed + i`` (or ``seeds[i]``) and reset without a seed whenever its episode ends: both draw their
+episodes with :func:`~crane_env.envs.episode.draw_episode` from their own generator and step the same
+compiled :func:`~crane_env.envs.task.step_one`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import task
+from .crane_wind import CraneWindEnv, observation_space_for, render_frame
+from .episode import Episode, EnvOptions, draw_episode
+
+__all__ = ["CraneWindVectorEnv"]
+
+#: Batches at least this large are stepped on numba's thread pool.
+PARALLEL_THRESHOLD = 64
+
+
+class CraneWindVectorEnv(VectorEnv):
+    """``num_envs`` CraneWind-v0 environments in flat arrays (``gymnasium.make_vec("CraneWind-v0", N)``).
+
+    Args:
+        num_envs: number of sub-environments.
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an episode
+            ends resets that sub-environment and ignores its action) or ``AutoresetMode.SAME_STEP`` (it
+            is reset in the same step; the last observation is in ``infos["final_obs"]``).
+        render_mode: ``"rgb_array"`` renders every sub-environment (a tuple of frames).
+        **kwargs: the keyword arguments of :class:`~crane_env.envs.CraneWindEnv`.
+
+    ``infos`` holds arrays over the sub-environments for every key of the single environment's info
+    (``reward_terms`` as a dict of arrays, ``failure`` as an object array of names or None), each
+    with its ``_key`` mask.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": CraneWindEnv.metadata["render_fps"],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode: expected NEXT_STEP or SAME_STEP, got {autoreset_mode!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
+        self.options = EnvOptions.create(**kwargs)
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.single_observation_space = observation_space_for(self.options)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+
+        n, o = self.num_envs, self.options
+        self._config = o.config_array()
+        self._states = np.zeros((n, task.STATE_LEN))
+        self._episodes_arr = np.zeros((n, task.EPISODE_LEN))
+        self._winds = np.zeros((n, o.max_episode_steps + 1, 3))
+        self._obs = np.zeros((n, o.observation_size), dtype=np.float32)
+        self._infos = np.zeros((n, task.INFO_LEN))
+        self._scratch = np.zeros((n, task.SCRATCH_LEN))
+        self._rewards = np.zeros(n)
+        self._codes = np.zeros(n, dtype=np.int64)
+        self._actions = np.zeros((n, 4))
+        self._needs_reset = np.zeros(n, dtype=bool)
+        self._episodes: list[Episode | None] = [None] * n
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._renderers: list[Any] = []
+        self._step_batch = task.step_batch_parallel if n >= PARALLEL_THRESHOLD else task.step_batch
+
+    # --- resets --------------------------------------------------------------------------------
+    def _reset_one(self, i: int, options: dict[str, Any] | None) -> None:
+        rng = self._rngs[i]
+        if rng is None:
+            rng, _ = seeding.np_random(None)
+            self._rngs[i] = rng
+        ep = draw_episode(rng, self.options.with_reset_options(options))
+        self._episodes[i] = ep
+        self._states[i] = ep.state
+        self._episodes_arr[i] = ep.episode
+        self._winds[i] = ep.wind_series
+        code = task.reset_one(
+            self._states[i], self._episodes_arr[i], self._winds[i], self._config, self._obs[i], self._infos[i], self._scratch[i]
+        )
+        if code != 0:
+            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | Sequence[dict[str, Any] | None] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset all sub-environments; ``seed`` (int: ``seed + i``, or one per sub-environment) reseeds
+        their generators; ``options`` (see :class:`CraneWindEnv`) applies to every one, or give one per
+        sub-environment."""
+        if options is None or isinstance(options, dict):
+            per_env = [options] * self.num_envs
+        else:
+            per_env = list(options)
+            if len(per_env) != self.num_envs:
+                raise ValueError(f"options: expected {self.num_envs} option dicts, got {len(per_env)}")
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        for i, s in enumerate(seeds):
+            if s is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(s)
+            self._reset_one(i, per_env[i])
+        self._needs_reset[:] = False
+        return self._obs.copy(), self._batch_info(np.ones(self.num_envs, dtype=bool))
+
+    # --- steps ---------------------------------------------------------------------------------
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.num_envs, 4):
+            raise ValueError(f"actions: expected shape ({self.num_envs}, 4), got {actions.shape}")
+        if not np.all(np.isfinite(actions)):
+            raise ValueError("actions: must be finite")
+        if any(ep is None for ep in self._episodes):
+            raise RuntimeError("call reset() first")
+        self._actions[:] = actions
+        resetting = self._needs_reset.copy()
+        self._step_batch(
+            self._states,
+            self._episodes_arr,
+            self._winds,
+            self._config,
+            self._actions,
+            self._obs,
+            self._infos,
+            self._scratch,
+            self._rewards,
+            self._codes,
+        )
+        terminated = self._codes != 0
+        truncated = ~terminated & (self._states[:, task.S_STEP] >= self.options.max_episode_steps)
+        rewards = self._rewards.copy()
+        done = terminated | truncated
+        if self.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP:
+            # sub-environments that ended last step start afresh now; their action is ignored
+            for i in np.flatnonzero(resetting):
+                self._reset_one(i, None)
+            rewards[resetting] = 0.0
+            terminated[resetting] = False
+            truncated[resetting] = False
+            self._needs_reset = done & ~resetting
+            infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
+            return self._obs.copy(), rewards, terminated, truncated, infos
+        # SAME_STEP: report the final observation and info, then reset at once
+        infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
+        if done.any():
+            final_obs = np.empty(self.num_envs, dtype=object)
+            final_info = np.empty(self.num_envs, dtype=object)
+            for i in np.flatnonzero(done):
+                final_obs[i] = self._obs[i].copy()
+                final_info[i] = {k: (v[i] if not isinstance(v, dict) else {kk: vv[i] for kk, vv in v.items()}) for k, v in infos.items() if not k.startswith("_")}
+                self._reset_one(i, None)
+            infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+            infos["final_info"], infos["_final_info"] = final_info, done.copy()
+        return self._obs.copy(), rewards, terminated, truncated, infos
+
+    def _batch_info(self, mask: np.ndarray) -> dict[str, Any]:
+        b = self._infos.copy()
+        codes = b[:, task.I_FAILURE].astype(int)
+        failure = np.array([task.FAILURE_NAMES.get(c, "non_finite") if c > 0 else None for c in codes.tolist()], dtype=object)
+        info: dict[str, Any] = {
+            "time": b[:, task.I_TIME],
+            "joints": b[:, task.I_JOINTS : task.I_JOINTS + 4],
+            "joint_velocities": b[:, task.I_JOINT_VEL : task.I_JOINT_VEL + 4],
+            "tip": b[:, task.I_TIP : task.I_TIP + 3],
+            "attachment": b[:, task.I_ATTACH : task.I_ATTACH + 3],
+            "load_com": b[:, task.I_COM : task.I_COM + 3],
+            "load_velocity": b[:, task.I_VEL_C : task.I_VEL_C + 3],
+            "bryant": b[:, task.I_BRYANT : task.I_BRYANT + 3],
+            "omega": b[:, task.I_OMEGA : task.I_OMEGA + 3],
+            "sway_angle": b[:, task.I_SWAY],
+            "cable_tension": b[:, task.I_TENSION],
+            "wind_velocity": b[:, task.I_WIND : task.I_WIND + 3],
+            "anemometer": b[:, task.I_ANEMOMETER : task.I_ANEMOMETER + 3],
+            "wind_force": b[:, task.I_FORCE : task.I_FORCE + 3],
+            "effective_area": b[:, task.I_AREA],
+            "target": b[:, task.I_TARGET : task.I_TARGET + 3],
+            "position_error": b[:, task.I_POS_ERR],
+            "failure": failure,
+        }
+        terms = {
+            "position": b[:, task.I_R_POSITION],
+            "sway": b[:, task.I_R_SWAY],
+            "sway_rate": b[:, task.I_R_SWAY_RATE],
+            "action_change": b[:, task.I_R_ACTION],
+        }
+        out: dict[str, Any] = {}
+        for key, value in info.items():
+            out[key], out["_" + key] = value, mask
+        out["reward_terms"] = {**{k: v for k, v in terms.items()}, **{"_" + k: mask for k in terms}}
+        out["_reward_terms"] = mask
+        return out
+
+    # --- access for adapters and users ---------------------------------------------------------
+    def episode(self, i: int) -> Episode:
+        """What sub-environment ``i``'s last reset drew."""
+        ep = self._episodes[i]
+        if ep is None:
+            raise RuntimeError("call reset() first")
+        return ep
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        if self.render_mode is None:
+            return None
+        from ..rendering import CraneRenderer
+
+        if not self._renderers:
+            self._renderers = [CraneRenderer(render_mode="rgb_array") for _ in range(self.num_envs)]
+        return tuple(
+            r.render(render_frame(self._infos[i], self.episode(i), self.options)) for i, r in enumerate(self._renderers)
+        )
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for r in self._renderers:
+            r.close()
+        self._renderers = []

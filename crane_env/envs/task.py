@@ -1,0 +1,451 @@
+"""The anti-sway task over the physics core: one control step, observation, reward, termination.
+
+Everything here is a numba function over flat arrays, so the single environment, the native vector
+environment and any user loop run the *same* compiled step (a batch of one is the single env). The
+layouts below are the contract between this kernel and the Python classes.
+
+Per-environment arrays:
+
+* ``state`` (``STATE_LEN``, mutable): physics state y, joints q, joint velocities qd, previous action,
+  step count, last height of the load's centre;
+* ``episode`` (``EPISODE_LEN``, constant over an episode): packed model (load, drag options), target
+  point, target joint pose;
+* ``wind`` (max_steps + 1, 3): the episode's wind at the reference height, one row per control period;
+* ``scratch`` (``SCRATCH_LEN``): workspace, so the hot path allocates nothing.
+
+Shared ``config`` (``CONFIG_LEN``): drive limits, control period, sub-steps, episode length, sway
+limit, reward weights, wind profile, whether the anemometer is observed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..physics.actuators import joints_at, plan_accelerations
+from ..physics.dynamics import (
+    AUX_AREA,
+    AUX_FORCE,
+    AUX_SIZE,
+    AUX_TENSION,
+    OBS_ATTACH,
+    OBS_BRYANT,
+    OBS_COM,
+    OBS_SIZE,
+    OBS_SWAY,
+    OBS_TIP,
+    OBS_VEL_C,
+    STATE_SIZE,
+    WORK_SIZE,
+    cable_vector,
+    observe,
+    rhs,
+)
+from ..physics.integrators import FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, rk4_period
+from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
+from ..physics.rotation import quat_to_matrix
+from ..physics.wind import height_factor
+
+# --- state -------------------------------------------------------------------------------------
+S_Y = 0
+S_Q = S_Y + STATE_SIZE
+S_QD = S_Q + 4
+S_PREV_ACTION = S_QD + 4
+S_STEP = S_PREV_ACTION + 4
+S_Z_LOAD = S_STEP + 1
+STATE_LEN = S_Z_LOAD + 1
+
+# --- episode -----------------------------------------------------------------------------------
+E_MODEL = 0
+E_TARGET = E_MODEL + MODEL_SIZE
+E_TARGET_POSE = E_TARGET + 3
+EPISODE_LEN = E_TARGET_POSE + 4
+
+# --- config ------------------------------------------------------------------------------------
+C_MAX_SPEED = 0
+C_MAX_ACC = 4
+C_LIM_LO = 8
+C_LIM_HI = 12
+C_DT = 16
+C_N_SUB = 17
+C_MAX_STEPS = 18
+C_MAX_SWAY = 19
+C_W_POSITION = 20
+C_W_SWAY = 21
+C_W_SWAY_RATE = 22
+C_W_ACTION = 23
+C_Z_REF = 24
+C_SHEAR = 25
+C_OBSERVE_WIND = 26
+C_OBS_LOW = 27  # observation bounds (the space's), OBS_DIM values each
+C_OBS_HIGH = C_OBS_LOW + 34
+CONFIG_LEN = C_OBS_HIGH + 34
+
+# --- info buffer (float64, SI units, world frame) ------------------------------------------------
+I_TIME = 0
+I_JOINTS = 1
+I_JOINT_VEL = 5
+I_TIP = 9
+I_ATTACH = 12
+I_COM = 15
+I_VEL_C = 18
+I_BRYANT = 21
+I_OMEGA = 24
+I_SWAY = 27
+I_TENSION = 28
+I_WIND = 29  # wind velocity at the load during the step just taken
+I_FORCE = 32
+I_AREA = 35
+I_TARGET = 36
+I_POS_ERR = 39
+I_R_POSITION = 40
+I_R_SWAY = 41
+I_R_SWAY_RATE = 42
+I_R_ACTION = 43
+I_REWARD = 44
+I_ANEMOMETER = 45  # wind at the boom tip, as read now
+I_FAILURE = 48
+INFO_LEN = 49
+
+# --- observation (float32) ---------------------------------------------------------------------
+O_JOINTS = 0
+O_JOINT_VEL = 4
+O_JOINT_ERR = 8
+O_POS_ERR = 12
+O_VEL = 15
+O_SWAY = 18
+O_SWAY_RATE = 20
+O_BODY_Z = 22
+O_BODY_X = 25
+O_OMEGA = 28
+O_TIME_LEFT = 31
+O_ANEMOMETER = 32
+OBS_DIM_NO_WIND = 32
+OBS_DIM = 34
+
+# --- failures ----------------------------------------------------------------------------------
+FAIL_SWAY = 4
+FAIL_GROUND = 5
+BAD_ACTION = -1
+#: Names reported in ``info["failure"]``.
+FAILURE_NAMES: dict[int, str | None] = {
+    FAIL_NONE: None,
+    FAIL_SLACK: "slack_rope",
+    FAIL_NONFINITE: "non_finite",
+    FAIL_SWAY_LIMIT: "sway",
+    FAIL_SWAY: "sway",
+    FAIL_GROUND: "ground",
+}
+
+# --- scratch -----------------------------------------------------------------------------------
+_K = 0  # RK4 stages, 5 × STATE_SIZE
+_AUX = _K + 5 * STATE_SIZE
+_WORK = _AUX + AUX_SIZE
+_QDD = _WORK + WORK_SIZE
+_WIND = _QDD + 4
+_PHYS = _WIND + 3
+_ROT = _PHYS + OBS_SIZE
+SCRATCH_LEN = _ROT + 9
+
+
+@njit(cache=True)
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _measure(
+    state: np.ndarray,
+    episode: np.ndarray,
+    wind: np.ndarray,
+    config: np.ndarray,
+    qdd: np.ndarray,
+    wind_load: np.ndarray,
+    obs: np.ndarray,
+    info: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
+    """Fill ``obs`` and the measurement part of ``info`` for the current state; return a failure code.
+
+    ``qdd`` and ``wind_load`` are the joint accelerations and wind of the period that just ended (their
+    left limits give the tension and the drag at this instant).
+    """
+    y = state[S_Y : S_Y + STATE_SIZE]
+    q = state[S_Q : S_Q + 4]
+    qd = state[S_QD : S_QD + 4]
+    model = episode[E_MODEL : E_MODEL + MODEL_SIZE]
+    phys = scratch[_PHYS : _PHYS + OBS_SIZE]
+    aux = scratch[_AUX : _AUX + AUX_SIZE]
+    observe(y, q, qd, model, phys)
+    rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux, scratch[_WORK : _WORK + WORK_SIZE])
+    rot = scratch[_ROT : _ROT + 9].reshape((3, 3))
+    quat_to_matrix(y[4:8], rot)
+
+    step = int(state[S_STEP])
+    max_steps = int(config[C_MAX_STEPS])
+    info[I_TIME] = step * config[C_DT]
+    for i in range(4):
+        info[I_JOINTS + i] = q[i]
+        info[I_JOINT_VEL + i] = qd[i]
+    for i in range(3):
+        info[I_TIP + i] = phys[OBS_TIP + i]
+        info[I_ATTACH + i] = phys[OBS_ATTACH + i]
+        info[I_COM + i] = phys[OBS_COM + i]
+        info[I_VEL_C + i] = phys[OBS_VEL_C + i]
+        info[I_BRYANT + i] = phys[OBS_BRYANT + i]
+        info[I_OMEGA + i] = y[8 + i]
+        info[I_WIND + i] = wind_load[i]
+        info[I_FORCE + i] = aux[AUX_FORCE + i]
+        info[I_TARGET + i] = episode[E_TARGET + i]
+    info[I_SWAY] = phys[OBS_SWAY]
+    info[I_TENSION] = aux[AUX_TENSION]
+    info[I_AREA] = aux[AUX_AREA]
+    dx = phys[OBS_COM] - episode[E_TARGET]
+    dy = phys[OBS_COM + 1] - episode[E_TARGET + 1]
+    dz = phys[OBS_COM + 2] - episode[E_TARGET + 2]
+    info[I_POS_ERR] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    state[S_Z_LOAD] = phys[OBS_COM + 2]
+    # the anemometer reads the air at the tip now (row `step` holds from now on)
+    row = min(step, wind.shape[0] - 1)
+    f_tip = height_factor(phys[OBS_TIP + 2], config[C_Z_REF], config[C_SHEAR])
+    for i in range(3):
+        info[I_ANEMOMETER + i] = wind[row, i] * f_tip
+
+    # sway angles in the x-z and y-z planes and their rates
+    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
+    dxz = sx * sx + sz * sz
+    dyz = sy * sy + sz * sz
+    obs[O_SWAY] = math.atan2(sx, -sz)
+    obs[O_SWAY + 1] = math.atan2(sy, -sz)
+    obs[O_SWAY_RATE] = (-dsx * sz + sx * dsz) / dxz
+    obs[O_SWAY_RATE + 1] = (-dsy * sz + sy * dsz) / dyz
+    for i in range(4):
+        obs[O_JOINTS + i] = q[i]
+        obs[O_JOINT_VEL + i] = qd[i]
+        obs[O_JOINT_ERR + i] = q[i] - episode[E_TARGET_POSE + i]
+    obs[O_JOINTS] = _wrap(q[0])
+    obs[O_JOINT_ERR] = _wrap(q[0] - episode[E_TARGET_POSE])
+    obs[O_POS_ERR] = dx
+    obs[O_POS_ERR + 1] = dy
+    obs[O_POS_ERR + 2] = dz
+    for i in range(3):
+        obs[O_VEL + i] = phys[OBS_VEL_C + i]
+        obs[O_BODY_Z + i] = rot[i, 2]
+        obs[O_BODY_X + i] = rot[i, 0]
+        obs[O_OMEGA + i] = y[8 + i]
+    obs[O_TIME_LEFT] = (max_steps - step) / max_steps
+    if config[C_OBSERVE_WIND] > 0.5:
+        obs[O_ANEMOMETER] = info[I_ANEMOMETER]
+        obs[O_ANEMOMETER + 1] = info[I_ANEMOMETER + 1]
+
+    # termination by the task
+    finite = True
+    for i in range(obs.shape[0]):
+        finite = finite and math.isfinite(obs[i])
+        # keep the observation inside its space (bounds far beyond normal operation)
+        obs[i] = min(config[C_OBS_HIGH + i], max(config[C_OBS_LOW + i], obs[i]))
+    for i in range(INFO_LEN - 1):
+        finite = finite and math.isfinite(info[i])
+    if not finite:
+        return FAIL_NONFINITE
+    if info[I_TENSION] < 0.0:
+        return FAIL_SLACK
+    if info[I_SWAY] > config[C_MAX_SWAY]:
+        return FAIL_SWAY
+    # lowest corner of the box: C_z minus the half-extents projected on the vertical
+    a, b, c = model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
+    lowest = phys[OBS_COM + 2] - 0.5 * (abs(rot[2, 0]) * a + abs(rot[2, 1]) * b + abs(rot[2, 2]) * c)
+    if lowest <= 0.0:
+        return FAIL_GROUND
+    return FAIL_NONE
+
+
+@njit(cache=True)
+def reset_one(
+    state: np.ndarray,
+    episode: np.ndarray,
+    wind: np.ndarray,
+    config: np.ndarray,
+    obs: np.ndarray,
+    info: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
+    """Observation and info at the start of an episode (``state`` already holds the initial state).
+
+    Returns a failure code (non-zero means the initial state itself is invalid).
+    """
+    qdd = scratch[_QDD : _QDD + 4]
+    wind_load = scratch[_WIND : _WIND + 3]
+    for i in range(4):
+        qdd[i] = 0.0
+        state[S_PREV_ACTION + i] = 0.0
+    state[S_STEP] = 0.0
+    model = episode[E_MODEL : E_MODEL + MODEL_SIZE]
+    # the load's height for the wind profile at t = 0: below the tip by the rope and the offset
+    phys = scratch[_PHYS : _PHYS + OBS_SIZE]
+    observe(state[S_Y : S_Y + STATE_SIZE], state[S_Q : S_Q + 4], state[S_QD : S_QD + 4], model, phys)
+    f = height_factor(phys[OBS_COM + 2], config[C_Z_REF], config[C_SHEAR])
+    for i in range(3):
+        wind_load[i] = wind[0, i] * f
+    code = _measure(state, episode, wind, config, qdd, wind_load, obs, info, scratch)
+    for i in range(I_R_POSITION, I_REWARD + 1):
+        info[i] = 0.0
+    info[I_FAILURE] = code
+    return code
+
+
+@njit(cache=True)
+def step_one(
+    state: np.ndarray,
+    episode: np.ndarray,
+    wind: np.ndarray,
+    config: np.ndarray,
+    action: np.ndarray,
+    obs: np.ndarray,
+    info: np.ndarray,
+    scratch: np.ndarray,
+) -> tuple[float, int]:
+    """Advance one control period under ``action`` (4 normalised commands, clipped to [−1, 1]).
+
+    Returns ``(reward, code)``: code 0 is a normal step, > 0 a failure (``FAILURE_NAMES``) that ends the
+    episode, ``BAD_ACTION`` (−1) a non-finite action, in which case nothing at all was changed.
+    """
+    for i in range(4):
+        if not math.isfinite(action[i]):
+            return 0.0, BAD_ACTION
+    y = state[S_Y : S_Y + STATE_SIZE]
+    q = state[S_Q : S_Q + 4]
+    qd = state[S_QD : S_QD + 4]
+    model = episode[E_MODEL : E_MODEL + MODEL_SIZE]
+    qdd = scratch[_QDD : _QDD + 4]
+    wind_load = scratch[_WIND : _WIND + 3]
+    dt = config[C_DT]
+
+    plan_accelerations(
+        q,
+        qd,
+        action,
+        config[C_MAX_SPEED : C_MAX_SPEED + 4],
+        config[C_MAX_ACC : C_MAX_ACC + 4],
+        config[C_LIM_LO : C_LIM_LO + 4],
+        config[C_LIM_HI : C_LIM_HI + 4],
+        dt,
+        qdd,
+    )
+    step = int(state[S_STEP])
+    row = min(step, wind.shape[0] - 1)
+    f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])
+    for i in range(3):
+        wind_load[i] = wind[row, i] * f
+    k = scratch[_K : _K + 5 * STATE_SIZE].reshape((5, STATE_SIZE))
+    code = rk4_period(
+        y,
+        q,
+        qd,
+        qdd,
+        wind_load,
+        model,
+        dt,
+        int(config[C_N_SUB]),
+        k,
+        scratch[_AUX : _AUX + AUX_SIZE],
+        scratch[_WORK : _WORK + WORK_SIZE],
+    )
+    joints_at(dt, q, qd, qdd, q, qd)
+    state[S_STEP] = step + 1
+    measured = _measure(state, episode, wind, config, qdd, wind_load, obs, info, scratch)
+    if code == FAIL_NONE:
+        code = measured
+
+    # reward: position error (m), sway (rad), rope swing rate (rad/s), action change
+    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
+    cx = sy * dsz - sz * dsy
+    cy = sz * dsx - sx * dsz
+    cz = sx * dsy - sy * dsx
+    swing_rate = math.sqrt(cx * cx + cy * cy + cz * cz) / (q[3] * q[3])
+    change = 0.0
+    for i in range(4):
+        a = min(1.0, max(-1.0, action[i]))
+        d = a - state[S_PREV_ACTION + i]
+        change += d * d
+        state[S_PREV_ACTION + i] = a
+    r_pos = -config[C_W_POSITION] * info[I_POS_ERR]
+    r_sway = -config[C_W_SWAY] * info[I_SWAY] * info[I_SWAY]
+    r_rate = -config[C_W_SWAY_RATE] * swing_rate * swing_rate
+    r_act = -config[C_W_ACTION] * change
+    reward = r_pos + r_sway + r_rate + r_act
+    if not math.isfinite(reward):
+        reward = 0.0
+        if code == FAIL_NONE:
+            code = FAIL_NONFINITE
+    info[I_R_POSITION] = r_pos
+    info[I_R_SWAY] = r_sway
+    info[I_R_SWAY_RATE] = r_rate
+    info[I_R_ACTION] = r_act
+    info[I_REWARD] = reward
+    info[I_FAILURE] = code
+    if code != FAIL_NONE:
+        # a non-finite state must never reach the agent: report the zero observation instead
+        for i in range(obs.shape[0]):
+            if not math.isfinite(obs[i]):
+                obs[i] = 0.0
+    return reward, code
+
+
+@njit(cache=True)
+def step_batch(
+    states: np.ndarray,
+    episodes: np.ndarray,
+    winds: np.ndarray,
+    config: np.ndarray,
+    actions: np.ndarray,
+    obs: np.ndarray,
+    infos: np.ndarray,
+    scratch: np.ndarray,
+    rewards: np.ndarray,
+    codes: np.ndarray,
+) -> None:
+    """:func:`step_one` over a batch, serially (small batches: no thread start-up cost)."""
+    for i in range(states.shape[0]):
+        rewards[i], codes[i] = step_one(
+            states[i], episodes[i], winds[i], config, actions[i], obs[i], infos[i], scratch[i]
+        )
+
+
+@njit(cache=True, parallel=True)
+def step_batch_parallel(
+    states: np.ndarray,
+    episodes: np.ndarray,
+    winds: np.ndarray,
+    config: np.ndarray,
+    actions: np.ndarray,
+    obs: np.ndarray,
+    infos: np.ndarray,
+    scratch: np.ndarray,
+    rewards: np.ndarray,
+    codes: np.ndarray,
+) -> None:
+    """:func:`step_one` over a batch, environments spread over numba's threads."""
+    for i in prange(states.shape[0]):
+        rewards[i], codes[i] = step_one(
+            states[i], episodes[i], winds[i], config, actions[i], obs[i], infos[i], scratch[i]
+        )
+
+
+__all__ = [
+    "STATE_LEN",
+    "EPISODE_LEN",
+    "CONFIG_LEN",
+    "INFO_LEN",
+    "SCRATCH_LEN",
+    "OBS_DIM",
+    "OBS_DIM_NO_WIND",
+    "FAILURE_NAMES",
+    "BAD_ACTION",
+    "reset_one",
+    "step_one",
+    "step_batch",
+    "step_batch_parallel",
+]

@@ -1,0 +1,126 @@
+"""The native vector env: Gymnasium 1.x semantics, bitwise equal to N single envs, SB3 adapter."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import crane_env  # noqa: F401  (registers CraneWind-v0)
+from crane_env.envs import CraneWindEnv
+from crane_env.envs.crane_wind_vector import PARALLEL_THRESHOLD, CraneWindVectorEnv
+
+# fast joints make random play end episodes early, so autoresets are exercised
+RESTLESS = {"scenario": "random", "randomize_load": True}
+
+
+def _actions(rng: np.random.Generator, n: int) -> np.ndarray:
+    return rng.uniform(-1, 1, (n, 4)).astype(np.float32)
+
+
+def _compare_with_single_envs(n: int, steps: int, seed: int) -> int:
+    """Step a vector env and n single envs (NEXT_STEP autoreset by hand) with the same actions."""
+    venv = gym.make_vec("CraneWind-v0", num_envs=n, vectorization_mode="vector_entry_point", **RESTLESS)
+    singles = [gym.make("CraneWind-v0", **RESTLESS) for _ in range(n)]
+    vobs, _ = venv.reset(seed=seed)
+    sobs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+    assert np.array_equal(vobs, np.array(sobs))
+    pending = [False] * n
+    resets = 0
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        actions = _actions(rng, n)
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
+        for i, env in enumerate(singles):
+            if pending[i]:  # NEXT_STEP: this step resets the sub-environment, its action is ignored
+                obs, _ = env.reset()
+                rew, term, trunc = 0.0, False, False
+                resets += 1
+            else:
+                obs, rew, term, trunc, info = env.step(actions[i])
+                assert vinfo["failure"][i] == info["failure"]
+                assert np.array_equal(vinfo["load_com"][i], info["load_com"])
+            assert np.array_equal(vobs[i], obs), i
+            assert vrew[i] == rew and vterm[i] == term and vtrunc[i] == trunc
+            pending[i] = term or trunc
+    return resets
+
+
+def test_make_vec_uses_the_native_vector_env() -> None:
+    venv = gym.make_vec("CraneWind-v0", num_envs=3)
+    assert isinstance(venv.unwrapped, CraneWindVectorEnv)
+    assert venv.observation_space.shape == (3, 34) and venv.action_space.shape == (3, 4)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+
+
+def test_vector_envs_reproduce_single_envs_bitwise() -> None:
+    assert _compare_with_single_envs(n=4, steps=250, seed=10) > 0  # and some episodes did end
+
+
+def test_parallel_batch_is_bitwise_equal_to_the_serial_one() -> None:
+    n = PARALLEL_THRESHOLD
+    par = CraneWindVectorEnv(n, **RESTLESS)
+    ser = CraneWindVectorEnv(n, **RESTLESS)
+    from crane_env.envs import task
+
+    ser._step_batch = task.step_batch  # force the serial kernel
+    assert par._step_batch is task.step_batch_parallel
+    o1, _ = par.reset(seed=0)
+    o2, _ = ser.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(120):
+        a = _actions(rng, n)
+        r1 = par.step(a)
+        r2 = ser.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            assert np.array_equal(x, y)
+
+
+def test_same_step_autoreset_reports_the_final_observation() -> None:
+    venv = CraneWindVectorEnv(2, autoreset_mode=AutoresetMode.SAME_STEP, wind_speed=0.0, max_episode_steps=5)
+    single = CraneWindEnv(wind_speed=0.0, max_episode_steps=5)
+    venv.reset(seed=0)
+    single.reset(seed=0)
+    for k in range(5):
+        obs, rew, term, trunc, infos = venv.step(np.zeros((2, 4)))
+        sobs, srew, *_ = single.step(np.zeros(4))
+    assert np.all(trunc) and "final_obs" in infos
+    assert np.array_equal(infos["final_obs"][0], sobs) and rew[0] == srew
+    assert np.all(obs[:, 31] == 1.0)  # already reset: the whole episode is left
+
+
+def test_vector_info_layout_and_bad_actions() -> None:
+    venv = CraneWindVectorEnv(3)
+    venv.reset(seed=0)
+    _, _, _, _, infos = venv.step(np.zeros((3, 4)))
+    assert infos["load_com"].shape == (3, 3) and infos["_load_com"].all()
+    assert set(infos["reward_terms"]) >= {"position", "sway", "sway_rate", "action_change"}
+    before = venv._states.copy()
+    with pytest.raises(ValueError, match="^actions"):
+        venv.step(np.full((3, 4), np.nan))
+    with pytest.raises(ValueError, match="^actions"):
+        venv.step(np.zeros((2, 4)))
+    assert np.array_equal(before, venv._states)
+    with pytest.raises(ValueError, match="^num_envs"):
+        CraneWindVectorEnv(0)
+
+
+def test_sb3_adapter_trains_on_the_native_batch() -> None:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from crane_env.envs.sb3 import CraneWindSB3VecEnv
+
+    venv = CraneWindSB3VecEnv(num_envs=4, max_episode_steps=50)
+    venv.seed(3)
+    obs = venv.reset()
+    assert obs.shape == (4, 34)
+    # SB3 semantics: an episode end resets at once and hands over the terminal observation
+    for _ in range(50):
+        obs, rewards, dones, infos = venv.step(np.zeros((4, 4), np.float32))
+    assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
+    assert all(i["terminal_observation"].shape == (34,) for i in infos) and np.all(obs[:, 31] == 1.0)
+    model = PPO("MlpPolicy", VecMonitor(venv), n_steps=64, batch_size=64, n_epochs=1, seed=0)
+    model.learn(256)
+    assert model.num_timesteps >= 256
