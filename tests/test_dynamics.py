@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import crane_env
 from crane_env import CraneParams, LoadParams, paper_cycle, simulate
-from crane_env.physics.dynamics import AUX_SIZE, AUX_TENSION, STATE_SIZE, WORK_SIZE, rhs
+from crane_env.physics.dynamics import AUX_SIZE, AUX_TENSION, STATE_SIZE, rhs
 from crane_env.physics.integrators import FAIL_SLACK, integrate_accurate, rk4_period
 from crane_env.physics.params import pack_model
 from crane_env.physics.rotation import bryant_to_matrix
@@ -22,8 +22,8 @@ START = np.asarray(CRANE.start_pose)
 
 
 def _rhs_at_rest(y: np.ndarray, model: np.ndarray, wind=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
-    dy, aux, work = np.empty(STATE_SIZE), np.empty(AUX_SIZE), np.empty(WORK_SIZE)
-    rhs(0.0, y, START, np.zeros(4), np.zeros(4), np.asarray(wind, float), model, dy, aux, work)
+    dy, aux = np.empty(STATE_SIZE), np.empty(AUX_SIZE)
+    rhs(0.0, y, START, np.zeros(4), np.zeros(4), np.asarray(wind, float), model, dy, aux)
     return dy, aux
 
 
@@ -210,10 +210,10 @@ def test_slack_rope_is_detected_by_both_integrators() -> None:
     starts = np.tile(START, (n + 1, 1))
     sol = integrate_accurate(y, starts, zeros, zeros, np.tile(wind, (n, 1)), model, 0.1, np.arange(n + 1) * 0.1)
     assert sol.failure == FAIL_SLACK and sol.failure_time == pytest.approx(t_slack, abs=1e-4)
-    k, aux, work = np.empty((5, STATE_SIZE)), np.empty(AUX_SIZE), np.empty(WORK_SIZE)
+    k, aux = np.empty((5, STATE_SIZE)), np.empty(AUX_SIZE)
     yy = y.copy()
     for period in range(n):
-        code = rk4_period(yy, START, np.zeros(4), np.zeros(4), wind, model, 0.1, 2, k, aux, work)
+        code = rk4_period(yy, START, np.zeros(4), np.zeros(4), wind, model, 0.1, 2, k, aux)
         if code:
             break
     assert code == FAIL_SLACK and period == int(t_slack / 0.1)

@@ -26,6 +26,9 @@ __all__ = ["CraneWindVectorEnv"]
 #: Batches at least this large are stepped on numba's thread pool.
 PARALLEL_THRESHOLD = 64
 
+# failure code -> name, as an object array for vectorised lookup
+_FAILURE_TABLE = np.array([task.FAILURE_NAMES.get(c) for c in range(max(task.FAILURE_NAMES) + 1)], dtype=object)
+
 
 class CraneWindVectorEnv(VectorEnv):
     """``num_envs`` CraneWind-v0 environments in flat arrays (``gymnasium.make_vec("CraneWind-v0", N)``).
@@ -144,7 +147,7 @@ class CraneWindVectorEnv(VectorEnv):
             raise ValueError(f"actions: expected shape ({self.num_envs}, 4), got {actions.shape}")
         if not np.all(np.isfinite(actions)):
             raise ValueError("actions: must be finite")
-        if any(ep is None for ep in self._episodes):
+        if self._episodes[0] is None:  # reset() fills all of them at once
             raise RuntimeError("call reset() first")
         self._actions[:] = actions
         resetting = self._needs_reset.copy()
@@ -189,8 +192,7 @@ class CraneWindVectorEnv(VectorEnv):
 
     def _batch_info(self, mask: np.ndarray) -> dict[str, Any]:
         b = self._infos.copy()
-        codes = b[:, task.I_FAILURE].astype(int)
-        failure = np.array([task.FAILURE_NAMES.get(c, "non_finite") if c > 0 else None for c in codes.tolist()], dtype=object)
+        failure = _FAILURE_TABLE[b[:, task.I_FAILURE].astype(np.int64)]
         info: dict[str, Any] = {
             "time": b[:, task.I_TIME],
             "joints": b[:, task.I_JOINTS : task.I_JOINTS + 4],

@@ -14,7 +14,7 @@ from ..physics.aerodynamics import effective_area
 from ..physics.integrators import plan_joint_trajectory
 from ..physics.kinematics import tip_position
 from ..physics.params import CraneParams, LoadParams, pack_model
-from ..physics.wind import WindParams, sample_wind_series
+from ..physics.wind import WindParams, draw_wind
 from ..scenarios import paper_cycle
 from . import task
 
@@ -234,7 +234,8 @@ class Episode:
         load: the load of this episode.
         start_pose, target_pose: joints (φ rad, r m, θ rad, ρ m) at t = 0 and at the goal.
         target: where the centre of mass hangs at rest below the target pose (m).
-        wind: the wind parameters (mean speed and direction drawn for this episode).
+        wind_speed, wind_direction: the mean wind drawn for this episode (m/s; rad, blowing toward).
+        options: the options it was drawn with.
         state, episode, wind_series: the task kernel's arrays.
     """
 
@@ -242,10 +243,24 @@ class Episode:
     start_pose: np.ndarray
     target_pose: np.ndarray
     target: np.ndarray
-    wind: WindParams
+    wind_speed: float
+    wind_direction: float
+    options: EnvOptions
     state: np.ndarray
     episode: np.ndarray
     wind_series: np.ndarray
+
+    @property
+    def wind(self) -> WindParams:
+        """The wind parameters of this episode (built on demand; resets do not need them)."""
+        o = self.options
+        return replace(
+            o.wind,
+            mean_speed=self.wind_speed,
+            mean_direction=self.wind_direction,
+            turbulence_intensity=o.turbulence_intensity,
+            gusts=o.gusts,
+        )
 
 
 _PAPER_END_CACHE: dict[CraneParams, np.ndarray] = {}
@@ -306,14 +321,16 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     speed = lo + (hi - lo) * rng.random()
     direction_draw = 2 * math.pi * rng.random()
     direction = direction_draw if options.wind_direction is None else options.wind_direction
-    wind = replace(
+    series = draw_wind(
+        rng,
         options.wind,
-        mean_speed=speed,
-        mean_direction=direction,
-        turbulence_intensity=options.turbulence_intensity,
-        gusts=options.gusts,
+        options.max_episode_steps + 1,
+        crane.control_period,
+        speed,
+        direction,
+        options.turbulence_intensity,
+        options.gusts,
     )
-    series = sample_wind_series(rng, wind, options.max_episode_steps + 1, crane.control_period)
 
     fixed = None
     if options.effective_area == "fixed":  # the upright box seen along the mean wind
@@ -327,4 +344,6 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     state = np.zeros(task.STATE_LEN)
     state[task.S_Y + 4] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
     state[task.S_Q : task.S_Q + 4] = start
-    return Episode(load, start, np.asarray(target_pose, dtype=float).copy(), target, wind, state, episode, series)
+    return Episode(
+        load, start, np.asarray(target_pose, dtype=float).copy(), target, speed, direction, options, state, episode, series
+    )

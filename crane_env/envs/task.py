@@ -38,7 +38,6 @@ from ..physics.dynamics import (
     OBS_TIP,
     OBS_VEL_C,
     STATE_SIZE,
-    WORK_SIZE,
     cable_vector,
     observe,
     rhs,
@@ -142,20 +141,19 @@ FAILURE_NAMES: dict[int, str | None] = {
 # --- scratch -----------------------------------------------------------------------------------
 _K = 0  # RK4 stages, 5 × STATE_SIZE
 _AUX = _K + 5 * STATE_SIZE
-_WORK = _AUX + AUX_SIZE
-_QDD = _WORK + WORK_SIZE
+_QDD = _AUX + AUX_SIZE
 _WIND = _QDD + 4
 _PHYS = _WIND + 3
 _ROT = _PHYS + OBS_SIZE
 SCRATCH_LEN = _ROT + 9
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _measure(
     state: np.ndarray,
     episode: np.ndarray,
@@ -179,7 +177,7 @@ def _measure(
     phys = scratch[_PHYS : _PHYS + OBS_SIZE]
     aux = scratch[_AUX : _AUX + AUX_SIZE]
     observe(y, q, qd, model, phys)
-    rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux, scratch[_WORK : _WORK + WORK_SIZE])
+    rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux)
     rot = scratch[_ROT : _ROT + 9].reshape((3, 3))
     quat_to_matrix(y[4:8], rot)
 
@@ -262,7 +260,7 @@ def _measure(
     return FAIL_NONE
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset_one(
     state: np.ndarray,
     episode: np.ndarray,
@@ -296,7 +294,7 @@ def reset_one(
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step_one(
     state: np.ndarray,
     episode: np.ndarray,
@@ -351,7 +349,6 @@ def step_one(
         int(config[C_N_SUB]),
         k,
         scratch[_AUX : _AUX + AUX_SIZE],
-        scratch[_WORK : _WORK + WORK_SIZE],
     )
     joints_at(dt, q, qd, qdd, q, qd)
     state[S_STEP] = step + 1
@@ -394,7 +391,7 @@ def step_one(
     return reward, code
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step_batch(
     states: np.ndarray,
     episodes: np.ndarray,
@@ -414,7 +411,7 @@ def step_batch(
         )
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def step_batch_parallel(
     states: np.ndarray,
     episodes: np.ndarray,

@@ -18,12 +18,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["braking_distance", "plan_accelerations", "joints_at"]
+__all__ = ["braking_distance", "plan_accelerations", "joints_at", "joint_at"]
 
-_BISECTION_STEPS = 64
-
-
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def braking_distance(v: float, a_max: float, dt: float) -> float:
     """Distance (m or rad) needed to stop from speed ``v >= 0`` braking at most at ``a_max`` with one
     constant deceleration per period ``dt``, stopping at a period boundary (0 for ``v <= 0``)."""
@@ -35,53 +32,50 @@ def braking_distance(v: float, a_max: float, dt: float) -> float:
     return dt * (0.5 * v + k * v - dv * k * (k + 1) * 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _overshoot_high(a: float, x: float, v: float, hi: float, a_max: float, dt: float) -> float:
-    v1 = v + a * dt
-    return x + v * dt + 0.5 * a * dt * dt + braking_distance(v1, a_max, dt) - hi
+    """How far past ``hi`` the joint would stop if it took acceleration ``a`` now and braked after."""
+    x1, v1 = joint_at(dt, x, v, a)
+    return x1 + braking_distance(v1, a_max, dt) - hi
 
 
-@njit(cache=True)
-def _overshoot_low(a: float, x: float, v: float, lo: float, a_max: float, dt: float) -> float:
-    v1 = v + a * dt
-    return lo - (x + v * dt + 0.5 * a * dt * dt - braking_distance(-v1, a_max, dt))
-
-
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _largest_safe_acc(x: float, v: float, hi: float, a_max: float, dt: float) -> float:
-    """Largest a in [−a_max, a_max] keeping the end-of-period state inside the upper envelope."""
+    """Largest a in [−a_max, a_max] keeping the end-of-period state inside the upper envelope.
+
+    The overshoot grows with a and is piecewise linear in it (the braking distance is linear in the
+    end speed between multiples of a_max·dt), so the root is found exactly on its piece.
+    """
     if _overshoot_high(a_max, x, v, hi, a_max, dt) <= 0.0:
         return a_max
-    lo_a, hi_a = -a_max, a_max
-    if _overshoot_high(lo_a, x, v, hi, a_max, dt) > 0.0:
-        return lo_a  # already outside the envelope: brake as hard as allowed
-    for _ in range(_BISECTION_STEPS):  # the overshoot grows monotonically with a
-        mid = 0.5 * (lo_a + hi_a)
-        if _overshoot_high(mid, x, v, hi, a_max, dt) <= 0.0:
-            lo_a = mid
-        else:
-            hi_a = mid
-    return lo_a
+    if _overshoot_high(-a_max, x, v, hi, a_max, dt) > 0.0:
+        return -a_max  # already outside the envelope: brake as hard as allowed
+    dv = a_max * dt
+    # the kinks: end speeds 0, dv, 2·dv, … inside the reachable range [v − dv, v + dv]
+    a_lo, a_hi = -a_max, a_max
+    k0 = max(0.0, math.ceil((v - dv) / dv))
+    for j in range(3):
+        a_kink = ((k0 + j) * dv - v) / dt
+        if a_lo < a_kink < a_hi:
+            if _overshoot_high(a_kink, x, v, hi, a_max, dt) <= 0.0:
+                a_lo = a_kink
+            else:
+                a_hi = a_kink
+    f_lo = _overshoot_high(a_lo, x, v, hi, a_max, dt)
+    f_hi = _overshoot_high(a_hi, x, v, hi, a_max, dt)
+    a = a_lo - f_lo * (a_hi - a_lo) / (f_hi - f_lo) if f_hi > f_lo else a_lo
+    # rounding may leave a hair of overshoot: fall back to the safe end of the piece
+    return a if _overshoot_high(a, x, v, hi, a_max, dt) <= 0.0 else a_lo
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _smallest_safe_acc(x: float, v: float, lo: float, a_max: float, dt: float) -> float:
-    """Smallest a in [−a_max, a_max] keeping the end-of-period state inside the lower envelope."""
-    if _overshoot_low(-a_max, x, v, lo, a_max, dt) <= 0.0:
-        return -a_max
-    lo_a, hi_a = -a_max, a_max
-    if _overshoot_low(hi_a, x, v, lo, a_max, dt) > 0.0:
-        return hi_a
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (lo_a + hi_a)
-        if _overshoot_low(mid, x, v, lo, a_max, dt) <= 0.0:
-            hi_a = mid
-        else:
-            lo_a = mid
-    return hi_a
+    """Smallest a in [−a_max, a_max] keeping the end-of-period state inside the lower envelope (the
+    mirror image of :func:`_largest_safe_acc`)."""
+    return -_largest_safe_acc(-x, -v, -lo, a_max, dt)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plan_accelerations(
     q: np.ndarray,
     qd: np.ndarray,
@@ -113,7 +107,7 @@ def plan_accelerations(
         out[i] = a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def joints_at(
     tau: float,
     q0: np.ndarray,
@@ -127,6 +121,11 @@ def joints_at(
     The outputs may alias the inputs (``joints_at(dt, q, qd, a, q, qd)`` advances in place).
     """
     for i in range(4):
-        q[i] = q0[i] + qd0[i] * tau + 0.5 * qdd[i] * tau * tau
-        qd[i] = qd0[i] + qdd[i] * tau
+        q[i], qd[i] = joint_at(tau, q0[i], qd0[i], qdd[i])
+
+
+@njit(cache=True, error_model="numpy")
+def joint_at(tau: float, x0: float, v0: float, a: float) -> tuple[float, float]:
+    """Position and velocity of one joint a time ``tau`` (s) into a period of constant acceleration ``a``."""
+    return x0 + v0 * tau + 0.5 * a * tau * tau, v0 + a * tau
 

@@ -15,23 +15,73 @@ from numba import njit
 
 from .params import M_CD, M_FIXED_AREA, M_LEN_A, M_LEN_B, M_LEN_C, M_RELATIVE, M_RHO_AIR
 
-__all__ = ["effective_area", "drag_force"]
+__all__ = ["projected_area", "effective_area", "drag", "drag_force"]
 
 
-@njit(cache=True)
-def effective_area(
-    rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float
+@njit(cache=True, error_model="numpy")
+def projected_area(
+    rot: tuple[float, float, float, float, float, float, float, float, float],
+    ux: float,
+    uy: float,
+    uz: float,
+    a: float,
+    b: float,
+    c: float,
 ) -> float:
-    """Projected area (m²) of the box with body-to-world rotation ``rot`` seen along the unit vector
-    ``(ux, uy, uz)`` (world frame); box edges a, b, c (m) along body x, y, z."""
+    """Projected area (m²) of the box with body-to-world rotation ``rot`` (9 scalars, row by row) seen
+    along the unit vector ``(ux, uy, uz)``; box edges a, b, c (m) along body x, y, z."""
     # components of the direction on the body axes (the columns of rot)
-    dx = rot[0, 0] * ux + rot[1, 0] * uy + rot[2, 0] * uz
-    dy = rot[0, 1] * ux + rot[1, 1] * uy + rot[2, 1] * uz
-    dz = rot[0, 2] * ux + rot[1, 2] * uy + rot[2, 2] * uz
+    dx = rot[0] * ux + rot[3] * uy + rot[6] * uz
+    dy = rot[1] * ux + rot[4] * uy + rot[7] * uz
+    dz = rot[2] * ux + rot[5] * uy + rot[8] * uz
     return a * b * abs(dz) + a * c * abs(dy) + b * c * abs(dx)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def effective_area(
+    rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float
+) -> float:
+    """:func:`projected_area` for a 3×3 rotation matrix."""
+    r = (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2], rot[2, 0], rot[2, 1], rot[2, 2])
+    return projected_area(r, ux, uy, uz, a, b, c)
+
+
+@njit(cache=True, error_model="numpy")
+def drag(
+    rot: tuple[float, float, float, float, float, float, float, float, float],
+    wx: float,
+    wy: float,
+    wz: float,
+    cvx: float,
+    cvy: float,
+    cvz: float,
+    model: np.ndarray,
+) -> tuple[float, float, float, float]:
+    """Drag force on the load (N, world frame) and the area it acts on (m²).
+
+    Args:
+        rot: body-to-world rotation of the load (9 scalars, row by row).
+        wx, wy, wz: wind velocity at the load (m/s, world frame).
+        cvx, cvy, cvz: velocity of the centre of mass C (m/s), used when the model's relative flag is set.
+        model: packed model array (see ``params.pack_model``).
+    """
+    if model[M_RELATIVE] > 0.5:
+        vx, vy, vz = wx - cvx, wy - cvy, wz - cvz
+    else:
+        vx, vy, vz = wx, wy, wz
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    fixed = model[M_FIXED_AREA]
+    if speed == 0.0:
+        return 0.0, 0.0, 0.0, (0.0 if fixed < 0.0 else fixed)
+    if fixed < 0.0:
+        area = projected_area(rot, vx / speed, vy / speed, vz / speed, model[M_LEN_A], model[M_LEN_B], model[M_LEN_C])
+    else:
+        area = fixed
+    k = 0.5 * model[M_RHO_AIR] * model[M_CD] * area * speed
+    return k * vx, k * vy, k * vz, area
+
+
+@njit(cache=True, error_model="numpy")
 def drag_force(
     rot: np.ndarray,
     wind: np.ndarray,
@@ -39,32 +89,10 @@ def drag_force(
     model: np.ndarray,
     out: np.ndarray,
 ) -> float:
-    """Drag force on the load (N, world frame, written into ``out``); returns the area used (m²).
-
-    Args:
-        rot: body-to-world rotation of the load.
-        wind: wind velocity at the load (m/s, world frame).
-        com_velocity: velocity of the centre of mass C (m/s), used when the model's relative flag is set.
-        model: packed model array (see ``params.pack_model``).
-    """
-    rel = model[M_RELATIVE] > 0.5
-    vx = wind[0] - com_velocity[0] if rel else wind[0]
-    vy = wind[1] - com_velocity[1] if rel else wind[1]
-    vz = wind[2] - com_velocity[2] if rel else wind[2]
-    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
-    if speed == 0.0:
-        out[0] = 0.0
-        out[1] = 0.0
-        out[2] = 0.0
-        return 0.0 if model[M_FIXED_AREA] < 0.0 else model[M_FIXED_AREA]
-    if model[M_FIXED_AREA] < 0.0:
-        area = effective_area(
-            rot, vx / speed, vy / speed, vz / speed, model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
-        )
-    else:
-        area = model[M_FIXED_AREA]
-    k = 0.5 * model[M_RHO_AIR] * model[M_CD] * area * speed
-    out[0] = k * vx
-    out[1] = k * vy
-    out[2] = k * vz
+    """:func:`drag` for arrays: the force is written into ``out``; returns the area used (m²)."""
+    r = (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2], rot[2, 0], rot[2, 1], rot[2, 2])
+    fx, fy, fz, area = drag(r, wind[0], wind[1], wind[2], com_velocity[0], com_velocity[1], com_velocity[2], model)
+    out[0] = fx
+    out[1] = fy
+    out[2] = fz
     return area

@@ -23,11 +23,11 @@ import math
 import numpy as np
 from numba import njit
 
-from .actuators import joints_at
-from .aerodynamics import drag_force
-from .kinematics import tip_kinematics
+from .actuators import joint_at
+from .aerodynamics import drag
+from .kinematics import tip_state
 from .params import M_ATTACH, M_G, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0
-from .rotation import matrix_to_bryant, quat_derivative, quat_to_matrix
+from .rotation import bryant_angles, quat_derivative, quat_rotation
 
 __all__ = [
     "STATE_SIZE",
@@ -35,7 +35,6 @@ __all__ = [
     "AUX_TENSION",
     "AUX_FORCE",
     "AUX_AREA",
-    "WORK_SIZE",
     "OBS_SIZE",
     "rhs",
     "observe",
@@ -51,7 +50,6 @@ AUX_TENSION = 0  # rope tension λ (N); negative means the rope would push (slac
 AUX_FORCE = 1  # wind force (N, world), 3 values
 AUX_AREA = 4  # effective area used (m²)
 AUX_SIZE = 5
-WORK_SIZE = 32  # scratch floats a right-hand-side call needs (avoids allocation in the hot path)
 
 # layout of observe()'s output
 OBS_TIP = 0  # boom tip Ω (m)
@@ -69,13 +67,13 @@ MAX_MODEL_SWAY = math.radians(85.0)
 _SIN2_MAX_SWAY = math.sin(MAX_MODEL_SWAY) ** 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sway_margin(y: np.ndarray, rho: float) -> float:
     """``ρ²·sin²(MAX_MODEL_SWAY) − ξ² − η²`` (m²): positive while the rope is inside the model's range."""
     return rho * rho * _SIN2_MAX_SWAY - y[0] * y[0] - y[1] * y[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
     """Cable vector s = P − Ω and its rate from the minimal coordinates (NaN once |(ξ, η)| >= ρ)."""
     xi, eta, dxi, deta = y[0], y[1], y[2], y[3]
@@ -88,34 +86,36 @@ def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, 
     return xi, eta, zeta, dxi, deta, dzeta
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _body_inverse_inertia(model: np.ndarray) -> tuple[float, float, float]:
     m, a, b, c = model[M_MASS], model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
     k = 12.0 / m
     return k / (b * b + c * c), k / (a * a + c * c), k / (a * a + b * b)
 
 
-@njit(cache=True)
-def _world_inertia_apply(rot: np.ndarray, jx: float, jy: float, jz: float, v: np.ndarray, out: np.ndarray) -> None:
-    """out = R·diag(jx, jy, jz)·Rᵀ·v: a body-diagonal tensor applied in the world frame."""
-    bx = (rot[0, 0] * v[0] + rot[1, 0] * v[1] + rot[2, 0] * v[2]) * jx
-    by = (rot[0, 1] * v[0] + rot[1, 1] * v[1] + rot[2, 1] * v[2]) * jy
-    bz = (rot[0, 2] * v[0] + rot[1, 2] * v[1] + rot[2, 2] * v[2]) * jz
-    for i in range(3):
-        out[i] = rot[i, 0] * bx + rot[i, 1] * by + rot[i, 2] * bz
+Vec3 = tuple[float, float, float]
+Rot = tuple[float, float, float, float, float, float, float, float, float]
 
 
-@njit(cache=True)
-def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    x = a[1] * b[2] - a[2] * b[1]
-    y = a[2] * b[0] - a[0] * b[2]
-    z = a[0] * b[1] - a[1] * b[0]
-    out[0] = x
-    out[1] = y
-    out[2] = z
+@njit(cache=True, error_model="numpy")
+def _body_diag_apply(rot: Rot, jx: float, jy: float, jz: float, vx: float, vy: float, vz: float) -> Vec3:
+    """R·diag(jx, jy, jz)·Rᵀ·v: a body-diagonal tensor applied in the world frame (rot row by row)."""
+    bx = (rot[0] * vx + rot[3] * vy + rot[6] * vz) * jx
+    by = (rot[1] * vx + rot[4] * vy + rot[7] * vz) * jy
+    bz = (rot[2] * vx + rot[5] * vy + rot[8] * vz) * jz
+    return (
+        rot[0] * bx + rot[1] * by + rot[2] * bz,
+        rot[3] * bx + rot[4] * by + rot[5] * bz,
+        rot[6] * bx + rot[7] * by + rot[8] * bz,
+    )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> Vec3:
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, error_model="numpy")
 def rhs(
     tau: float,
     y: np.ndarray,
@@ -126,7 +126,6 @@ def rhs(
     model: np.ndarray,
     dy: np.ndarray,
     aux: np.ndarray,
-    work: np.ndarray,
 ) -> None:
     """Time derivative of the state ``y`` a time ``tau`` (s) into a constant-joint-acceleration period.
 
@@ -139,132 +138,104 @@ def rhs(
         model: packed parameters (``params.pack_model``).
         dy: output, ``STATE_SIZE`` derivatives.
         aux: output, ``AUX_SIZE`` values: tension (N), wind force (N, 3), effective area (m²).
-        work: scratch of ``WORK_SIZE`` floats.
-    """
-    q = work[0:4]
-    qd = work[4:8]
-    joints_at(tau, q0, qd0, qdd, q, qd)
-    tip = work[8:11]
-    vtip = work[11:14]
-    atip = work[14:17]
-    tip_kinematics(q, qd, qdd, model[M_R0], model[M_H0], tip, vtip, atip)
-    rho, drho, ddrho = q[3], qd[3], qdd[3]
-    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, rho, drho)
 
-    rot = work[17:26].reshape((3, 3))
-    quat_to_matrix(y[4:8], rot)
-    omega = y[8:11]
+    Scalars throughout (no temporary arrays): this is the hot path of every integrator.
+    """
+    phi, dphi = joint_at(tau, q0[0], qd0[0], qdd[0])
+    r, dr = joint_at(tau, q0[1], qd0[1], qdd[1])
+    th, dth = joint_at(tau, q0[2], qd0[2], qdd[2])
+    rho, drho = joint_at(tau, q0[3], qd0[3], qdd[3])
+    ddrho = qdd[3]
+    tip = tip_state(phi, r, th, dphi, dr, dth, qdd[0], qdd[1], qdd[2], model[M_R0], model[M_H0])
+    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, rho, drho)
+    rot = quat_rotation(y[4], y[5], y[6], y[7])
+    wx, wy, wz = y[8], y[9], y[10]
     h = model[M_ATTACH]
-    u = work[26:29]  # C → P, i.e. R·(0, 0, h)
-    for i in range(3):
-        u[i] = h * rot[i, 2]
-    tmp = work[29:32]
+    ux, uy, uz = h * rot[2], h * rot[5], h * rot[8]  # C → P, i.e. R·(0, 0, h)
 
     # velocity of C = v_P − ω × u, for the relative wind
-    _cross(omega, u, tmp)
-    vc = work[8:11]  # the tip position is no longer needed
-    vc[0] = vtip[0] + dsx - tmp[0]
-    vc[1] = vtip[1] + dsy - tmp[1]
-    vc[2] = vtip[2] + dsz - tmp[2]
-    force = work[0:3]  # q is no longer needed either
-    area = drag_force(rot, wind, vc, model, force)
+    cx, cy, cz = _cross(wx, wy, wz, ux, uy, uz)
+    fx, fy, fz, area = drag(
+        rot, wind[0], wind[1], wind[2], tip[3] + dsx - cx, tip[4] + dsy - cy, tip[5] + dsz - cz, model
+    )
 
     m = model[M_MASS]
     g = model[M_G]
     jx, jy, jz = _body_inverse_inertia(model)
-    # free angular acceleration α0 = J⁻¹·(−ω × Jω); the body-diagonal J is applied via 1/J⁻¹
-    jw = work[11:14]  # the tip velocity is no longer needed
-    _world_inertia_apply(rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, omega, jw)
-    _cross(omega, jw, tmp)
-    tmp[0] = -tmp[0]
-    tmp[1] = -tmp[1]
-    tmp[2] = -tmp[2]
-    alpha0 = work[4:7]  # qd no longer needed
-    _world_inertia_apply(rot, jx, jy, jz, tmp, alpha0)
+    # free angular acceleration α0 = J⁻¹·(−ω × Jω)
+    lx, ly, lz = _body_diag_apply(rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, wx, wy, wz)
+    tx, ty, tz = _cross(wx, wy, wz, lx, ly, lz)
+    a0x, a0y, a0z = _body_diag_apply(rot, jx, jy, jz, -tx, -ty, -tz)
 
-    # A0: s̈ with zero tension; B: ∂s̈/∂λ (negated)
-    _cross(alpha0, u, tmp)
-    wu_x = omega[1] * u[2] - omega[2] * u[1]
-    wu_y = omega[2] * u[0] - omega[0] * u[2]
-    wu_z = omega[0] * u[1] - omega[1] * u[0]
-    a0x = force[0] / m - atip[0] + tmp[0] + (omega[1] * wu_z - omega[2] * wu_y)
-    a0y = force[1] / m - atip[1] + tmp[1] + (omega[2] * wu_x - omega[0] * wu_z)
-    a0z = -g + force[2] / m - atip[2] + tmp[2] + (omega[0] * wu_y - omega[1] * wu_x)
+    # A: s̈ with zero tension (gravity, wind, tip acceleration, rotation of the offset)
+    ex, ey, ez = _cross(a0x, a0y, a0z, ux, uy, uz)
+    cc = _cross(wx, wy, wz, cx, cy, cz)  # ω × (ω × u)
+    ax_ = fx / m - tip[6] + ex + cc[0]
+    ay_ = fy / m - tip[7] + ey + cc[1]
+    az_ = -g + fz / m - tip[8] + ez + cc[2]
 
+    # B: −∂s̈/∂λ = n/m + (J⁻¹ (u × n)) × u
     nx, ny, nz = sx / rho, sy / rho, sz / rho
-    wvec = work[11:14]
-    wvec[0] = u[1] * nz - u[2] * ny
-    wvec[1] = u[2] * nx - u[0] * nz
-    wvec[2] = u[0] * ny - u[1] * nx
-    jinv_w = work[14:17]  # the tip acceleration has been used
-    _world_inertia_apply(rot, jx, jy, jz, wvec, jinv_w)
-    _cross(jinv_w, u, tmp)
-    bx = nx / m + tmp[0]
-    by = ny / m + tmp[1]
-    bz = nz / m + tmp[2]
+    vx, vy, vz = _cross(ux, uy, uz, nx, ny, nz)
+    kx, ky, kz = _body_diag_apply(rot, jx, jy, jz, vx, vy, vz)
+    px, py, pz = _cross(kx, ky, kz, ux, uy, uz)
+    bx, by, bz = nx / m + px, ny / m + py, nz / m + pz
 
+    # the constraint s·s̈ = ρρ̈ + ρ̇² − ṡ·ṡ fixes the tension
     c = rho * ddrho + drho * drho - (dsx * dsx + dsy * dsy + dsz * dsz)
-    lam = (sx * a0x + sy * a0y + sz * a0z - c) / (sx * bx + sy * by + sz * bz)
+    lam = (sx * ax_ + sy * ay_ + sz * az_ - c) / (sx * bx + sy * by + sz * bz)
 
     dy[0] = dsx
     dy[1] = dsy
-    dy[2] = a0x - lam * bx
-    dy[3] = a0y - lam * by
-    quat_derivative(y[4:8], omega, dy[4:8])
-    for i in range(3):
-        dy[8 + i] = alpha0[i] - lam * jinv_w[i]
+    dy[2] = ax_ - lam * bx
+    dy[3] = ay_ - lam * by
+    quat_derivative(y[4:8], y[8:11], dy[4:8])
+    dy[8] = a0x - lam * kx
+    dy[9] = a0y - lam * ky
+    dy[10] = a0z - lam * kz
     aux[AUX_TENSION] = lam
-    aux[AUX_FORCE] = force[0]
-    aux[AUX_FORCE + 1] = force[1]
-    aux[AUX_FORCE + 2] = force[2]
+    aux[AUX_FORCE] = fx
+    aux[AUX_FORCE + 1] = fy
+    aux[AUX_FORCE + 2] = fz
     aux[AUX_AREA] = area
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out: np.ndarray) -> None:
     """Positions, velocities, Bryant angles and sway of the load for state ``y`` and joints ``(q, qd)``.
 
     Writes ``OBS_SIZE`` values into ``out`` (layout ``OBS_*``; m, m/s, rad). A torn rope state (|(ξ, η)|
     >= ρ) gives NaN.
     """
-    tip = out[OBS_TIP : OBS_TIP + 3]
-    vtip = np.empty(3)
-    acc = np.empty(3)
-    zero = np.zeros(4)
-    tip_kinematics(q, qd, zero, model[M_R0], model[M_H0], tip, vtip, acc)
+    tip = tip_state(q[0], q[1], q[2], qd[0], qd[1], qd[2], 0.0, 0.0, 0.0, model[M_R0], model[M_H0])
     sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
-    rot = np.empty((3, 3))
-    quat_to_matrix(y[4:8], rot)
+    rot = quat_rotation(y[4], y[5], y[6], y[7])
     h = model[M_ATTACH]
-    u = np.empty(3)
-    for i in range(3):
-        u[i] = h * rot[i, 2]
-    wxu = np.empty(3)
-    _cross(y[8:11], u, wxu)
+    u = (h * rot[2], h * rot[5], h * rot[8])
+    wxu = _cross(y[8], y[9], y[10], u[0], u[1], u[2])
     s = (sx, sy, sz)
     ds = (dsx, dsy, dsz)
     for i in range(3):
+        out[OBS_TIP + i] = tip[i]
         out[OBS_ATTACH + i] = tip[i] + s[i]
         out[OBS_COM + i] = tip[i] + s[i] - u[i]
-        out[OBS_VEL_P + i] = vtip[i] + ds[i]
-        out[OBS_VEL_C + i] = vtip[i] + ds[i] - wxu[i]
-    matrix_to_bryant(rot, out[OBS_BRYANT : OBS_BRYANT + 3])
+        out[OBS_VEL_P + i] = tip[3 + i] + ds[i]
+        out[OBS_VEL_C + i] = tip[3 + i] + ds[i] - wxu[i]
+    out[OBS_BRYANT], out[OBS_BRYANT + 1], out[OBS_BRYANT + 2] = bryant_angles(rot)
     out[OBS_SWAY] = math.acos(min(1.0, max(-1.0, -sz / q[3])))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mechanical_energy(y: np.ndarray, obs: np.ndarray, model: np.ndarray) -> float:
     """Kinetic plus potential energy of the load (J), potential measured from the ground (z = 0).
 
     Args:
         y: state; obs: its :func:`observe` output; model: packed parameters.
     """
-    rot = np.empty((3, 3))
-    quat_to_matrix(y[4:8], rot)
+    rot = quat_rotation(y[4], y[5], y[6], y[7])
     jx, jy, jz = _body_inverse_inertia(model)
-    jw = np.empty(3)
-    _world_inertia_apply(rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, y[8:11], jw)
+    lx, ly, lz = _body_diag_apply(rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, y[8], y[9], y[10])
     m = model[M_MASS]
     v = obs[OBS_VEL_C : OBS_VEL_C + 3]
-    rot_ke = 0.5 * (y[8] * jw[0] + y[9] * jw[1] + y[10] * jw[2])
+    rot_ke = 0.5 * (y[8] * lx + y[9] * ly + y[10] * lz)
     return 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + rot_ke + m * model[M_G] * obs[OBS_COM + 2]

@@ -21,13 +21,12 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from .actuators import joints_at, plan_accelerations
+from .actuators import joint_at, joints_at, plan_accelerations
 from .dynamics import (
     AUX_SIZE,
     AUX_TENSION,
     OBS_SIZE,
     STATE_SIZE,
-    WORK_SIZE,
     mechanical_energy,
     observe,
     rhs,
@@ -60,7 +59,7 @@ FAILURE_NAMES = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plan_joint_trajectory(
     q_start: np.ndarray,
     qd_start: np.ndarray,
@@ -94,7 +93,7 @@ def plan_joint_trajectory(
     return q, qd, qdd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rk4_period(
     y: np.ndarray,
     q0: np.ndarray,
@@ -106,7 +105,6 @@ def rk4_period(
     n_sub: int,
     k: np.ndarray,
     aux: np.ndarray,
-    work: np.ndarray,
 ) -> int:
     """Advance ``y`` in place over one control period of length ``dt`` with ``n_sub`` RK4 sub-steps.
 
@@ -115,7 +113,7 @@ def rk4_period(
         q0, qd0, qdd: joints at the period's start and the period's constant joint accelerations.
         wind: wind velocity at the load (m/s), held over the period.
         model: packed parameters.
-        k: scratch (5, ``STATE_SIZE``); aux: scratch (``AUX_SIZE``); work: scratch (``WORK_SIZE``).
+        k: scratch (5, ``STATE_SIZE``); aux: scratch (``AUX_SIZE``).
 
     Returns:
         a failure code (``FAIL_*``). On failure ``y`` holds the last sub-step's result.
@@ -126,19 +124,19 @@ def rk4_period(
     failure = FAIL_NONE
     for j in range(n_sub):
         tau = j * h
-        rhs(tau, y, q0, qd0, qdd, wind, model, k1, aux, work)
+        rhs(tau, y, q0, qd0, qdd, wind, model, k1, aux)
         lam_min = aux[AUX_TENSION]
         for i in range(n):
             yt[i] = y[i] + 0.5 * h * k1[i]
-        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k2, aux, work)
+        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + 0.5 * h * k2[i]
-        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k3, aux, work)
+        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * k3[i]
-        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k4, aux, work)
+        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k4, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         finite = True
         for i in range(n):
@@ -151,13 +149,13 @@ def rk4_period(
             y[i] /= norm
         if lam_min < 0.0 and failure == FAIL_NONE:
             failure = FAIL_SLACK
-        joints_at(tau + h, q0, qd0, qdd, work[0:4], work[4:8])
-        if sway_margin(y, work[3]) < 0.0:
+        rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
+        if sway_margin(y, rho) < 0.0:
             return FAIL_SWAY_LIMIT
     return failure
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rollout_rk4(
     y0: np.ndarray,
     q: np.ndarray,
@@ -183,9 +181,8 @@ def rollout_rk4(
     states[0] = y
     k = np.empty((5, STATE_SIZE))
     aux = np.empty(AUX_SIZE)
-    work = np.empty(WORK_SIZE)
     for p in range(n):
-        code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux, work)
+        code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
         if code != FAIL_NONE:
             return states, code, p
         states[p + 1] = y
@@ -251,7 +248,6 @@ def integrate_accurate(
     sample_times = np.asarray(sample_times, dtype=float)
     dy = np.empty(STATE_SIZE)
     aux = np.empty(AUX_SIZE)
-    work = np.empty(WORK_SIZE)
     out_t: list[float] = []
     out_y: list[np.ndarray] = []
     y = np.array(y0, dtype=float)
@@ -267,16 +263,16 @@ def integrate_accurate(
         q0, qd0, a, w = q[start], qd[start], qdd[start], winds[start]
 
         def f(tau: float, yy: np.ndarray) -> np.ndarray:
-            rhs(tau, yy, q0, qd0, a, w, model, dy, aux, work)
+            rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
             return dy.copy()
 
         def slack(tau: float, yy: np.ndarray) -> float:
-            rhs(tau, yy, q0, qd0, a, w, model, dy, aux, work)
+            rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
             return aux[AUX_TENSION]
 
         def sway_limit(tau: float, yy: np.ndarray) -> float:
-            joints_at(tau, q0, qd0, a, work[0:4], work[4:8])
-            return sway_margin(yy, work[3])
+            rho, _ = joint_at(tau, q0[3], qd0[3], a[3])
+            return sway_margin(yy, rho)
 
         for event in (slack, sway_limit):
             event.terminal = True  # type: ignore[attr-defined]
@@ -327,7 +323,7 @@ def _solution(
     return AccurateSolution(times, np.array(out_y).reshape(-1, STATE_SIZE), periods, code, t_fail, n_rhs)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def evaluate_samples(
     times: np.ndarray,
     states: np.ndarray,
@@ -354,12 +350,11 @@ def evaluate_samples(
     aux = np.empty((n, AUX_SIZE))
     energy = np.empty(n)
     dy = np.empty(STATE_SIZE)
-    work = np.empty(WORK_SIZE)
     for j in range(n):
         p = periods[j]
         tau = times[j] - p * dt
         joints_at(tau, q[p], qd[p], qdd[p], joints[j], joint_vel[j])
-        rhs(tau, states[j], q[p], qd[p], qdd[p], winds[p], model, dy, aux[j], work)
+        rhs(tau, states[j], q[p], qd[p], qdd[p], winds[p], model, dy, aux[j])
         observe(states[j], joints[j], joint_vel[j], model, obs[j])
         energy[j] = mechanical_energy(states[j], obs[j], model)
     return joints, joint_vel, obs, aux, energy

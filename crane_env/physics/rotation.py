@@ -12,35 +12,47 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "quat_rotation",
     "quat_to_matrix",
     "quat_derivative",
     "matrix_to_bryant",
+    "bryant_angles",
     "bryant_to_matrix",
     "matrix_to_quat",
     "bryant_rates_to_body_omega",
 ]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, error_model="numpy")
+def quat_rotation(
+    qw: float, qx: float, qy: float, qz: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """Body-to-world rotation matrix of a quaternion (normalised here), row by row as 9 scalars."""
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w, x, y, z = qw / n, qx / n, qy / n, qz / n
+    return (
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+
+
+@njit(cache=True, error_model="numpy")
 def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
     """Write the body-to-world rotation matrix of quaternion ``q`` (normalised here) into ``out`` (3×3)."""
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    w = q[0] / n
-    x = q[1] / n
-    y = q[2] / n
-    z = q[3] / n
-    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[0, 1] = 2.0 * (x * y - w * z)
-    out[0, 2] = 2.0 * (x * z + w * y)
-    out[1, 0] = 2.0 * (x * y + w * z)
-    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[1, 2] = 2.0 * (y * z - w * x)
-    out[2, 0] = 2.0 * (x * z - w * y)
-    out[2, 1] = 2.0 * (y * z + w * x)
-    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    r = quat_rotation(q[0], q[1], q[2], q[3])
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = r[3 * i + j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def quat_derivative(q: np.ndarray, omega_world: np.ndarray, out: np.ndarray) -> None:
     """``q̇ = ½·(0, ω)⊗q`` for the world-frame angular velocity ω (rad/s); writes 4 values into ``out``."""
     wx, wy, wz = omega_world[0], omega_world[1], omega_world[2]
@@ -50,13 +62,21 @@ def quat_derivative(q: np.ndarray, omega_world: np.ndarray, out: np.ndarray) -> 
     out[3] = 0.5 * (wx * q[2] - wy * q[1] + wz * q[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def bryant_angles(
+    rot: tuple[float, float, float, float, float, float, float, float, float],
+) -> tuple[float, float, float]:
+    """Bryant angles (Ψ, ϑ, Φ) in rad of ``R = Rx(Ψ)·Ry(ϑ)·Rz(Φ)`` given row by row; ϑ ∈ [−π/2, π/2]."""
+    theta = math.asin(min(1.0, max(-1.0, rot[2])))
+    return math.atan2(-rot[5], rot[8]), theta, math.atan2(-rot[1], rot[0])
+
+
+@njit(cache=True, error_model="numpy")
 def matrix_to_bryant(r: np.ndarray, out: np.ndarray) -> None:
-    """Bryant angles (Ψ, ϑ, Φ) in rad of ``R = Rx(Ψ)·Ry(ϑ)·Rz(Φ)``; ϑ ∈ [−π/2, π/2]."""
-    s = min(1.0, max(-1.0, r[0, 2]))
-    out[1] = math.asin(s)
-    out[0] = math.atan2(-r[1, 2], r[2, 2])
-    out[2] = math.atan2(-r[0, 1], r[0, 0])
+    """:func:`bryant_angles` of a 3×3 matrix, written into ``out``."""
+    angles = bryant_angles((r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2]))
+    for i in range(3):
+        out[i] = angles[i]
 
 
 def bryant_to_matrix(psi: float, theta: float, phi: float) -> np.ndarray:

@@ -34,7 +34,8 @@ __all__ = [
     "turbulence_time_scales",
     "gust_profile",
     "height_factor",
-    "ou_series",
+    "gust_speed",
+    "draw_wind",
 ]
 
 
@@ -94,11 +95,18 @@ class WindParams:
         _check(math.isfinite(self.shear_exponent) and self.shear_exponent >= 0, "shear_exponent", "must be >= 0")
 
 
+@njit(cache=True, error_model="numpy")
+def _sigma_u(mean_speed: float, intensity: float) -> float:
+    """IEC normal turbulence σ_u (m/s), tapered to zero below 1 m/s."""
+    return intensity * (0.75 * mean_speed + 5.6) * min(1.0, mean_speed / 1.0)
+
+
+_SIGMA_RATIOS = (1.0, 0.8, 0.5)  # σ_u : σ_v : σ_w
+
+
 def turbulence_sigmas(params: WindParams) -> np.ndarray:
     """Standard deviations (σ_u, σ_v, σ_w) of the turbulence (m/s)."""
-    taper = min(1.0, params.mean_speed / 1.0)
-    sigma_u = params.turbulence_intensity * (0.75 * params.mean_speed + 5.6) * taper
-    return sigma_u * np.array([1.0, 0.8, 0.5])
+    return _sigma_u(params.mean_speed, params.turbulence_intensity) * np.array(_SIGMA_RATIOS)
 
 
 def turbulence_time_scales(params: WindParams) -> np.ndarray:
@@ -106,28 +114,78 @@ def turbulence_time_scales(params: WindParams) -> np.ndarray:
     return np.asarray(params.length_scales, dtype=float) / max(params.mean_speed, 1.0)
 
 
-@njit(cache=True)
-def ou_series(x0: np.ndarray, eps: np.ndarray, decay: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """Exact Ornstein–Uhlenbeck steps: ``x[0] = x0``, ``x[k+1] = decay·x[k] + scale·eps[k]`` per column."""
-    n, m = eps.shape
-    out = np.empty((n, m))
-    for j in range(m):
-        out[0, j] = x0[j]
-    for k in range(n - 1):
-        for j in range(m):
-            out[k + 1, j] = decay[j] * out[k, j] + scale[j] * eps[k, j]
+@njit(cache=True, error_model="numpy")
+def gust_speed(tau: float, amplitude: float, duration: float) -> float:
+    """IEC extreme operating gust added to the along-wind speed (m/s) a time ``tau`` (s) into it;
+    zero outside ``[0, duration]``."""
+    if tau < 0.0 or tau > duration:
+        return 0.0
+    x = tau / duration
+    return -0.37 * amplitude * math.sin(3.0 * math.pi * x) * (1.0 - math.cos(2.0 * math.pi * x))
+
+
+@njit(cache=True, error_model="numpy")
+def gust_profile(tau: np.ndarray, amplitude: float, duration: float) -> np.ndarray:
+    """:func:`gust_speed` over an array of times (s)."""
+    out = np.empty(tau.shape[0])
+    for i in range(tau.shape[0]):
+        out[i] = gust_speed(tau[i], amplitude, duration)
     return out
 
 
-def gust_profile(tau: np.ndarray, amplitude: float, duration: float) -> np.ndarray:
-    """IEC extreme operating gust, added to the along-wind speed (m/s); zero outside [0, duration]."""
-    tau = np.asarray(tau, dtype=float)
-    x = np.clip(tau / duration, 0.0, 1.0)
-    shape = -0.37 * amplitude * np.sin(3 * np.pi * x) * (1 - np.cos(2 * np.pi * x))
-    return np.where((tau >= 0) & (tau <= duration), shape, 0.0)
+@njit(cache=True, error_model="numpy")
+def _assemble(
+    normals: np.ndarray,
+    gaps: np.ndarray,
+    unit_amplitudes: np.ndarray,
+    mean_speed: float,
+    direction: float,
+    intensity: float,
+    length_u: float,
+    length_v: float,
+    length_w: float,
+    gust_rate: float,
+    gust_low: float,
+    gust_high: float,
+    gust_duration: float,
+    dt: float,
+) -> np.ndarray:
+    """The wind series from raw draws: exact OU steps for (u, v, w) from a stationary start, gusts on
+    u at Poisson arrivals (their duration is dead time, so they never overlap), rotated to the world."""
+    n = (normals.shape[0] - 3) // 3
+    su = _sigma_u(mean_speed, intensity)
+    sig = (su * _SIGMA_RATIOS[0], su * _SIGMA_RATIOS[1], su * _SIGMA_RATIOS[2])
+    speed = max(mean_speed, 1.0)
+    decay = (math.exp(-dt * speed / length_u), math.exp(-dt * speed / length_v), math.exp(-dt * speed / length_w))
+    scale = (
+        sig[0] * math.sqrt(1.0 - decay[0] ** 2),
+        sig[1] * math.sqrt(1.0 - decay[1] ** 2),
+        sig[2] * math.sqrt(1.0 - decay[2] ** 2),
+    )
+    u, v, w = sig[0] * normals[0], sig[1] * normals[1], sig[2] * normals[2]
+    c, s = math.cos(direction), math.sin(direction)
+    out = np.empty((n, 3))
+    g = 0  # current gust
+    start = gaps[0] / gust_rate if gust_rate > 0.0 else math.inf
+    for k in range(n):
+        t = k * dt
+        while t > start + gust_duration:  # that gust is over: the next arrives after a gap
+            g += 1
+            start = start + gust_duration + gaps[g] / gust_rate if g < gaps.shape[0] else math.inf
+        along = mean_speed + u
+        if t >= start:
+            along += gust_speed(t - start, gust_low + (gust_high - gust_low) * unit_amplitudes[g], gust_duration)
+        out[k, 0] = along * c - v * s
+        out[k, 1] = along * s + v * c
+        out[k, 2] = w
+        e = 3 + 3 * k
+        u = decay[0] * u + scale[0] * normals[e]
+        v = decay[1] * v + scale[1] * normals[e + 1]
+        w = decay[2] * w + scale[2] * normals[e + 2]
+    return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def height_factor(z: float, reference_height: float, shear_exponent: float) -> float:
     """Power-law profile factor ``(z / z_ref)^α``; heights below 0.5 m count as 0.5 m."""
     if shear_exponent == 0.0:
@@ -138,8 +196,9 @@ def height_factor(z: float, reference_height: float, shear_exponent: float) -> f
 def sample_wind_series(rng: np.random.Generator, params: WindParams, n_steps: int, dt: float) -> np.ndarray:
     """Draw an episode's wind at the reference height, one value per control period.
 
-    Every call makes the same number of draws from ``rng`` whatever the parameters, in a fixed
-    order, so episodes stay reproducible and aligned across configurations.
+    Every call makes the same number of draws from ``rng`` whatever the speeds, turbulence and gust
+    settings (only ``n_steps``, ``dt`` and ``gust_duration`` count), in a fixed order, so episodes stay
+    reproducible and aligned across configurations.
 
     Args:
         rng: the generator (the env's ``np_random``).
@@ -150,33 +209,34 @@ def sample_wind_series(rng: np.random.Generator, params: WindParams, n_steps: in
     Returns:
         (n_steps, 3) wind velocity in the world frame (m/s); row k holds over ``[k·dt, (k+1)·dt)``.
     """
+    return draw_wind(
+        rng, params, n_steps, dt, params.mean_speed, params.mean_direction, params.turbulence_intensity, params.gusts
+    )
+
+
+def draw_wind(
+    rng: np.random.Generator,
+    template: WindParams,
+    n_steps: int,
+    dt: float,
+    mean_speed: float,
+    mean_direction: float,
+    turbulence_intensity: float,
+    gusts: bool,
+) -> np.ndarray:
+    """:func:`sample_wind_series` with the episode's mean wind, turbulence and gust switch given apart
+    from the template's other settings (the environments' reset path, which builds no dataclass).
+    The arguments must already be valid (as :class:`WindParams` would check)."""
     if n_steps < 1:
         raise ValueError(f"n_steps: must be >= 1, got {n_steps}")
-    x0 = rng.standard_normal(3)
-    eps = rng.standard_normal((n_steps, 3))
-    duration = n_steps * dt
-    n_gusts = int(math.ceil(duration * max(params.gust_rate, 1e-12) * 3 + 5)) if params.gusts else 0
-    gaps = rng.exponential(1.0, size=n_gusts)  # unit-rate gaps, scaled below
-    unit_amps = rng.random(n_gusts)
-
-    sigma = turbulence_sigmas(params)
-    decay = np.exp(-dt / turbulence_time_scales(params))
-    turb = ou_series(sigma * x0, eps, decay, sigma * np.sqrt(1.0 - decay**2))
-
-    t = np.arange(n_steps) * dt
-    along = params.mean_speed + turb[:, 0]
-    if params.gusts and params.gust_rate > 0:
-        lo, hi = params.gust_amplitude
-        start = 0.0
-        for gap, unit in zip(gaps, unit_amps):
-            start += gap / params.gust_rate
-            if start >= duration:
-                break
-            along = along + gust_profile(t - start, lo + (hi - lo) * unit, params.gust_duration)
-            start += params.gust_duration  # gusts do not overlap
-    c, s = math.cos(params.mean_direction), math.sin(params.mean_direction)
-    out = np.empty((n_steps, 3))
-    out[:, 0] = along * c - turb[:, 1] * s
-    out[:, 1] = along * s + turb[:, 1] * c
-    out[:, 2] = turb[:, 2]
-    return out
+    n_gusts = int(n_steps * dt // template.gust_duration) + 2  # the most that fit without overlapping
+    normals = rng.standard_normal(3 * n_steps + 3)  # stationary start, then one triple per step
+    gaps = rng.exponential(1.0, size=n_gusts)  # unit-rate gaps, scaled by the gust rate
+    unit_amplitudes = rng.random(n_gusts)
+    lo, hi = template.gust_amplitude
+    lu, lv, lw = template.length_scales
+    rate = template.gust_rate if gusts else 0.0
+    return _assemble(
+        normals, gaps, unit_amplitudes, float(mean_speed), float(mean_direction), float(turbulence_intensity),
+        lu, lv, lw, rate, lo, hi, template.gust_duration, dt,
+    )
