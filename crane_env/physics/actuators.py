@@ -100,10 +100,11 @@ def plan_accelerations(
         c = min(1.0, max(-1.0, command[i]))
         a = (c * max_speed[i] - qd[i]) / dt
         a = min(max_acc[i], max(-max_acc[i], a))
-        if math.isfinite(limit_hi[i]):
-            a = min(a, _largest_safe_acc(q[i], qd[i], limit_hi[i], max_acc[i], dt))
-        if math.isfinite(limit_lo[i]):
-            a = max(a, _smallest_safe_acc(q[i], qd[i], limit_lo[i], max_acc[i], dt))
+        # the overshoot grows with a: a command that keeps inside the envelope needs no search
+        if math.isfinite(limit_hi[i]) and _overshoot_high(a, q[i], qd[i], limit_hi[i], max_acc[i], dt) > 0.0:
+            a = _largest_safe_acc(q[i], qd[i], limit_hi[i], max_acc[i], dt)
+        if math.isfinite(limit_lo[i]) and _overshoot_high(-a, -q[i], -qd[i], -limit_lo[i], max_acc[i], dt) > 0.0:
+            a = _smallest_safe_acc(q[i], qd[i], limit_lo[i], max_acc[i], dt)
         out[i] = a
 
 

@@ -18,7 +18,7 @@ from .params import M_CD, M_FIXED_AREA, M_LEN_A, M_LEN_B, M_LEN_C, M_RELATIVE, M
 __all__ = ["projected_area", "effective_area", "drag", "drag_force"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def projected_area(
     rot: tuple[float, float, float, float, float, float, float, float, float],
     ux: float,
@@ -37,7 +37,7 @@ def projected_area(
     return a * b * abs(dz) + a * c * abs(dy) + b * c * abs(dx)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def effective_area(
     rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float
 ) -> float:
@@ -46,7 +46,7 @@ def effective_area(
     return projected_area(r, ux, uy, uz, a, b, c)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def drag(
     rot: tuple[float, float, float, float, float, float, float, float, float],
     wx: float,
@@ -81,7 +81,7 @@ def drag(
     return k * vx, k * vy, k * vz, area
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def drag_force(
     rot: np.ndarray,
     wind: np.ndarray,

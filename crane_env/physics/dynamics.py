@@ -67,13 +67,13 @@ MAX_MODEL_SWAY = math.radians(85.0)
 _SIN2_MAX_SWAY = math.sin(MAX_MODEL_SWAY) ** 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def sway_margin(y: np.ndarray, rho: float) -> float:
     """``ρ²·sin²(MAX_MODEL_SWAY) − ξ² − η²`` (m²): positive while the rope is inside the model's range."""
     return rho * rho * _SIN2_MAX_SWAY - y[0] * y[0] - y[1] * y[1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
     """Cable vector s = P − Ω and its rate from the minimal coordinates (NaN once |(ξ, η)| >= ρ)."""
     xi, eta, dxi, deta = y[0], y[1], y[2], y[3]
@@ -86,7 +86,7 @@ def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, 
     return xi, eta, zeta, dxi, deta, dzeta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _body_inverse_inertia(model: np.ndarray) -> tuple[float, float, float]:
     m, a, b, c = model[M_MASS], model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
     k = 12.0 / m
@@ -97,7 +97,7 @@ Vec3 = tuple[float, float, float]
 Rot = tuple[float, float, float, float, float, float, float, float, float]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _body_diag_apply(rot: Rot, jx: float, jy: float, jz: float, vx: float, vy: float, vz: float) -> Vec3:
     """R·diag(jx, jy, jz)·Rᵀ·v: a body-diagonal tensor applied in the world frame (rot row by row)."""
     bx = (rot[0] * vx + rot[3] * vy + rot[6] * vz) * jx
@@ -110,12 +110,12 @@ def _body_diag_apply(rot: Rot, jx: float, jy: float, jz: float, vx: float, vy: f
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> Vec3:
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def rhs(
     tau: float,
     y: np.ndarray,
@@ -200,7 +200,7 @@ def rhs(
     aux[AUX_AREA] = area
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out: np.ndarray) -> None:
     """Positions, velocities, Bryant angles and sway of the load for state ``y`` and joints ``(q, qd)``.
 
@@ -225,7 +225,7 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
     out[OBS_SWAY] = math.acos(min(1.0, max(-1.0, -sz / q[3])))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def mechanical_energy(y: np.ndarray, obs: np.ndarray, model: np.ndarray) -> float:
     """Kinetic plus potential energy of the load (J), potential measured from the ground (z = 0).
 

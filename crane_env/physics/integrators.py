@@ -59,7 +59,7 @@ FAILURE_NAMES = {
 }
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def plan_joint_trajectory(
     q_start: np.ndarray,
     qd_start: np.ndarray,
@@ -93,7 +93,7 @@ def plan_joint_trajectory(
     return q, qd, qdd
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def rk4_period(
     y: np.ndarray,
     q0: np.ndarray,
@@ -155,7 +155,7 @@ def rk4_period(
     return failure
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def rollout_rk4(
     y0: np.ndarray,
     q: np.ndarray,
@@ -323,7 +323,7 @@ def _solution(
     return AccurateSolution(times, np.array(out_y).reshape(-1, STATE_SIZE), periods, code, t_fail, n_rhs)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def evaluate_samples(
     times: np.ndarray,
     states: np.ndarray,
