@@ -32,6 +32,16 @@ def _rollout(env: gym.Env, seed: int, steps: int, action_seed: int = 0) -> tuple
     return np.array(all_obs), np.array(rewards), infos
 
 
+def _total_reward(env: CraneWindEnv, action: np.ndarray) -> float:
+    env.reset(seed=0)
+    total, done = 0.0, False
+    while not done:
+        _, r, term, trunc, _ = env.step(action)
+        total += r
+        done = term or trunc
+    return total
+
+
 def test_registered_on_import() -> None:
     env = gym.make("CraneWind-v0")
     assert isinstance(env.unwrapped, CraneWindEnv) and env.spec.max_episode_steps == 900
@@ -194,6 +204,12 @@ def test_load_touching_the_ground_terminates() -> None:
     assert term and info["failure"] == "ground"
     # the box's bottom face (1 m below C) reached the ground: C had come down to about 1 m
     assert info["load_com"][2] == pytest.approx(1.0, abs=0.03)
+    steps_left = 900 - round(info["time"] / 0.1)
+    assert info["reward_terms"]["failure"] == pytest.approx(-2.0 * steps_left)
+    # crashing early earns less than idling through the whole episode
+    crash = _total_reward(CraneWindEnv(**CALM), np.array([0, 0, 0, 1.0], np.float32))
+    idle = _total_reward(CraneWindEnv(**CALM), np.zeros(4, np.float32))
+    assert crash < idle < 0
 
 
 def test_large_sway_terminates() -> None:

@@ -54,6 +54,7 @@ def info_from_buffer(buf: np.ndarray) -> dict[str, Any]:
             "sway": v[task.I_R_SWAY],
             "sway_rate": v[task.I_R_SWAY_RATE],
             "action_change": v[task.I_R_ACTION],
+            "failure": v[task.I_R_FAILURE],
         },
         "failure": task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
     }
@@ -129,9 +130,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Rewards
 
     Per step, ``r = −0.1·d − 2·s² − 1·ṡ² − 0.01·|a − a_prev|²`` with ``d`` the distance of C to the target
-    (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and ``a`` the clipped action.
-    Each term is in ``info["reward_terms"]``; the weights are the ``reward_weights`` argument. Hanging
-    still at the target scores 0; the paper's start, 15 m away, scores about −1.5 per step.
+    (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and ``a`` the clipped action;
+    on a failure, also ``−2·(steps left)``, so that ending an episode early never beats enduring it
+    (terms ``position``, ``sway``, ``sway_rate``, ``action_change``, ``failure`` in
+    ``info["reward_terms"]``; the weights are the ``reward_weights`` argument). Hanging still at the
+    target scores 0; the paper's start, 15 m away, scores about −1.5 per step.
 
     ## Starting State
 
@@ -165,7 +168,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``observe_wind``: include the anemometer in the observation.
     * ``render_mode``: ``"rgb_array"`` or ``"human"`` (pygame).
     * ``reward_weights``: override terms of the reward (keys ``position``, ``sway``, ``sway_rate``,
-      ``action_change``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
+      ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
       scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``rk4_substeps`` (2).
 
     ``reset(seed=..., options=...)``: ``options`` may override ``scenario``, ``wind_speed``,

@@ -218,6 +218,7 @@ class CraneWindVectorEnv(VectorEnv):
             "sway": b[:, task.I_R_SWAY],
             "sway_rate": b[:, task.I_R_SWAY_RATE],
             "action_change": b[:, task.I_R_ACTION],
+            "failure": b[:, task.I_R_FAILURE],
         }
         out: dict[str, Any] = {}
         for key, value in info.items():

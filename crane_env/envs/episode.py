@@ -33,8 +33,14 @@ LOAD_RANGES: dict[str, tuple[float, float]] = {
 }
 
 #: Reward weights: per metre of position error, per rad² of sway, per (rad/s)² of rope swing rate,
-#: per squared change of the normalised action.
-DEFAULT_REWARD_WEIGHTS: dict[str, float] = {"position": 0.1, "sway": 2.0, "sway_rate": 1.0, "action_change": 0.01}
+#: per squared change of the normalised action, and per step an episode's failure cuts off.
+DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
+    "position": 0.1,
+    "sway": 2.0,
+    "sway_rate": 1.0,
+    "action_change": 0.01,
+    "failure": 2.0,
+}
 
 # random scenario: joint ranges for start and target poses, and the clearance of the box above ground
 _RANDOM_R = (8.0, 20.0)
@@ -185,6 +191,7 @@ class EnvOptions:
         config[task.C_W_SWAY] = weights["sway"]
         config[task.C_W_SWAY_RATE] = weights["sway_rate"]
         config[task.C_W_ACTION] = weights["action_change"]
+        config[task.C_W_FAILURE] = weights["failure"]
         config[task.C_Z_REF] = self.wind.reference_height
         config[task.C_SHEAR] = self.wind.shear_exponent
         config[task.C_OBSERVE_WIND] = 1.0 if self.observe_wind else 0.0

@@ -78,7 +78,8 @@ C_W_ACTION = 23
 C_Z_REF = 24
 C_SHEAR = 25
 C_OBSERVE_WIND = 26
-C_OBS_LOW = 27  # observation bounds (the space's), OBS_DIM values each
+C_W_FAILURE = 27
+C_OBS_LOW = 28  # observation bounds (the space's), OBS_DIM values each
 C_OBS_HIGH = C_OBS_LOW + 34
 CONFIG_LEN = C_OBS_HIGH + 34
 
@@ -103,10 +104,11 @@ I_R_POSITION = 40
 I_R_SWAY = 41
 I_R_SWAY_RATE = 42
 I_R_ACTION = 43
-I_REWARD = 44
-I_ANEMOMETER = 45  # wind at the boom tip, as read now
-I_FAILURE = 48
-INFO_LEN = 49
+I_R_FAILURE = 44
+I_REWARD = 45
+I_ANEMOMETER = 46  # wind at the boom tip, as read now
+I_FAILURE = 49
+INFO_LEN = 50
 
 # --- observation (float32) ---------------------------------------------------------------------
 O_JOINTS = 0
@@ -372,7 +374,9 @@ def step_one(
     r_sway = -config[C_W_SWAY] * info[I_SWAY] * info[I_SWAY]
     r_rate = -config[C_W_SWAY_RATE] * swing_rate * swing_rate
     r_act = -config[C_W_ACTION] * change
-    reward = r_pos + r_sway + r_rate + r_act
+    # failing must never pay: charge every step the failure cuts off at the failure weight
+    r_fail = -config[C_W_FAILURE] * (config[C_MAX_STEPS] - state[S_STEP]) if code > 0 else 0.0
+    reward = r_pos + r_sway + r_rate + r_act + r_fail
     if not math.isfinite(reward):
         reward = 0.0
         if code == FAIL_NONE:
@@ -381,6 +385,7 @@ def step_one(
     info[I_R_SWAY] = r_sway
     info[I_R_SWAY_RATE] = r_rate
     info[I_R_ACTION] = r_act
+    info[I_R_FAILURE] = r_fail
     info[I_REWARD] = reward
     info[I_FAILURE] = code
     if code != FAIL_NONE:
