@@ -1,21 +1,196 @@
 """Train an anti-sway controller on CraneWind-v0 with Stable-Baselines3 (PPO or SAC).
 
-Not available yet: the environment (issue #3) and the training pipeline (issue #4) come next.
-This script says so and exits non-zero rather than pretend to train.
+    python train.py --algo ppo --timesteps 300000 --n-envs 16 --seed 0 --out runs/ppo0
+    python train.py --algo sac --config agents/hyperparams/sac.yml --out runs/sac0 --resume
+
+Read top to bottom: options -> hyperparameters (YAML, rl-zoo3 layout) -> environments (the native
+vector env through its SB3 adapter, observations normalised by VecNormalize) -> model (new, or the
+last checkpoint with --resume) -> callbacks (checkpoints, evaluation on the paper scenario keeping the
+best model, TensorBoard) -> learn (Ctrl-C saves a checkpoint) -> save. Without arguments it runs a short
+PPO training (a few minutes on 2 cores) and prints the benchmark table against the paper's replay.
+
+A run folder holds: best_model.zip + best_model_vecnormalize.pkl (chosen by evaluation),
+final_model.zip + vecnormalize.pkl, checkpoints/, evaluations.npz, tb/ (TensorBoard), run.json.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams"
+ENV_ID = "CraneWind-v0"
+# keys of the YAML block that configure this script rather than the algorithm
+SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs")
 
 
-def main() -> int:
-    print(
-        "train.py: training is not implemented yet — the CraneWind-v0 environment and the SB3 "
-        "training pipeline are the next milestones (see README, 'Status').",
-        file=sys.stderr,
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: the YAML's n_timesteps)")
+    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the YAML's n_envs)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=None, help="run folder (default: runs/<algo>_seed<seed>)")
+    p.add_argument("--config", type=Path, default=None, help="YAML hyperparameters (default: agents/hyperparams/<algo>.yml)")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
+    p.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
+    p.add_argument("--benchmark-episodes", type=int, default=0, help="after training, benchmark this many stochastic episodes against the replay")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            p.error(f"--{name.replace('_', '-')} must be >= 1")
+    return args
+
+
+def load_hyperparams(path: Path) -> dict[str, Any]:
+    """The CraneWind-v0 block of an rl-zoo3-style YAML file (plain data: no code is evaluated)."""
+    with open(path) as f:
+        blocks = yaml.safe_load(f)
+    if not isinstance(blocks, dict) or ENV_ID not in blocks:
+        raise ValueError(f"config: {path} has no {ENV_ID!r} block")
+    return dict(blocks[ENV_ID])
+
+
+def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
+    """The native batch of ``n_envs`` environments as an SB3 VecEnv, with episode statistics."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from crane_env.envs.sb3 import CraneWindSB3VecEnv
+
+    venv = CraneWindSB3VecEnv(num_envs=n_envs, **env_kwargs)
+    venv.seed(seed)
+    return VecMonitor(venv)
+
+
+def latest_checkpoint(folder: Path) -> tuple[Path, Path | None, Path | None] | None:
+    """(model, vecnormalize, replay buffer) of the newest checkpoint, or None."""
+    models = sorted(folder.glob("rl_model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[-2]))
+    if not models:
+        return None
+    steps = models[-1].stem.split("_")[-2]
+    stats = folder / f"rl_model_vecnormalize_{steps}_steps.pkl"
+    buffer = folder / f"rl_model_replay_buffer_{steps}_steps.pkl"
+    return models[-1], stats if stats.exists() else None, buffer if buffer.exists() else None
+
+
+def main(argv: list[str] | None = None) -> int:
+    default_run = argv is None and len(sys.argv) == 1
+    args = parse_args(argv)
+    if default_run:  # the README's main job: a short PPO run, then the benchmark table
+        args.timesteps, args.benchmark_episodes = 200_000, 5
+
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    # --- hyperparameters -------------------------------------------------------------------------
+    config_path = args.config or HYPERPARAMS / f"{args.algo}.yml"
+    hp = load_hyperparams(config_path)
+    n_envs = args.n_envs or int(hp.get("n_envs", 8))
+    total = args.timesteps or int(hp.get("n_timesteps", 100_000))
+    algo_kwargs = {k: v for k, v in hp.items() if k not in SCRIPT_KEYS}
+    out = args.out or Path("runs") / f"{args.algo}_seed{args.seed}"
+    ckpt_dir = out / "checkpoints"
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
+    set_random_seed(args.seed)
+    torch.set_num_threads(1)  # the envs use the other core; small MLPs gain nothing from more
+
+    # --- environments: training batch and a separate evaluation batch on the paper scenario -------
+    train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs", {})))
+    eval_env = make_vec_env(min(args.eval_episodes, 8), args.seed + 10_000, dict(hp.get("eval_env_kwargs", {})))
+    norm = hp.get("normalize") or {}
+    resume = latest_checkpoint(ckpt_dir) if args.resume else None
+    if args.resume and resume is None:
+        print(f"train.py: no checkpoint in {ckpt_dir}; starting afresh", file=sys.stderr)
+    if norm:
+        if resume and resume[1]:
+            train_env = VecNormalize.load(str(resume[1]), train_env)
+        else:
+            train_env = VecNormalize(train_env, **norm)
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True))
+
+    # --- model ------------------------------------------------------------------------------------
+    algo_cls = {"ppo": PPO, "sac": SAC}[args.algo]
+    if resume:
+        model = algo_cls.load(resume[0], env=train_env, device="cpu", tensorboard_log=str(out / "tb"))
+        if resume[2] is not None:
+            model.load_replay_buffer(resume[2])
+        print(f"train.py: resuming from {resume[0].name} at {model.num_timesteps} steps")
+    else:
+        model = algo_cls(
+            hp.get("policy", "MlpPolicy"), train_env, seed=args.seed, device="cpu", tensorboard_log=str(out / "tb"),
+            verbose=0, **algo_kwargs,
+        )
+
+    # --- callbacks: checkpoints, evaluation (keeps the best model and its normalisation) ------------
+    class SaveNormalizationWithBest(BaseCallback):
+        def _on_step(self) -> bool:
+            if isinstance(train_env, VecNormalize):
+                train_env.save(str(out / "best_model_vecnormalize.pkl"))
+            return True
+
+    checkpoint = CheckpointCallback(
+        save_freq=max(1, args.checkpoint_freq // n_envs), save_path=str(ckpt_dir),
+        save_replay_buffer=args.algo == "sac", save_vecnormalize=bool(norm),
     )
-    return 2
+    evaluation = EvalCallback(
+        eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
+        best_model_save_path=str(out), log_path=str(out), deterministic=True, verbose=0,
+        callback_on_new_best=SaveNormalizationWithBest(),
+    )
+    meta = {
+        "algo": args.algo, "seed": args.seed, "n_envs": n_envs, "timesteps": total, "config": str(config_path),
+        "hyperparams": hp, "command": " ".join(sys.argv),
+    }
+    (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+
+    # --- learn: Ctrl-C saves a checkpoint that --resume picks up ------------------------------------
+    remaining = max(0, total - model.num_timesteps)
+    start = time.time()
+    try:
+        model.learn(
+            remaining, callback=CallbackList([checkpoint, evaluation]), progress_bar=not args.no_progress,
+            reset_num_timesteps=resume is None, tb_log_name=args.algo,
+        )
+    except KeyboardInterrupt:
+        stem = ckpt_dir / f"rl_model_{model.num_timesteps}_steps"
+        model.save(str(stem))
+        if isinstance(train_env, VecNormalize):
+            train_env.save(str(ckpt_dir / f"rl_model_vecnormalize_{model.num_timesteps}_steps.pkl"))
+        if args.algo == "sac":
+            model.save_replay_buffer(str(ckpt_dir / f"rl_model_replay_buffer_{model.num_timesteps}_steps.pkl"))
+        print(f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume")
+        return 130
+    wall = time.time() - start
+
+    # --- save ---------------------------------------------------------------------------------------
+    model.save(str(out / "final_model"))
+    if isinstance(train_env, VecNormalize):
+        train_env.save(str(out / "vecnormalize.pkl"))
+    meta.update(wall_time_s=wall, final_timesteps=model.num_timesteps)
+    (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+    print(f"train.py: {model.num_timesteps} steps in {wall:.0f} s; saved to {out}")
+
+    if args.benchmark_episodes:
+        from agents.benchmark import main as benchmark
+
+        benchmark(
+            ["--agents", f"replay,{out}", "--episodes", str(args.benchmark_episodes), "--seed", str(args.seed),
+             "--out", str(out / "benchmark"), "--conditions", "stochastic", "--no-plots"]
+        )
+    return 0
 
 
 if __name__ == "__main__":

@@ -1,1 +1,54 @@
-"""Controllers for CraneWind-v0 (issue #4)."""
+"""Controllers for CraneWind-v0 behind one interface (:class:`agents.base.Agent`).
+
+>>> import agents
+>>> agent = agents.load_agent("zvd")      # or "replay", "zv", "ppo", "sac", or a run folder of train.py
+>>> agent.reset(); action = agent.act(obs, info)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .base import Agent, check_action
+
+__all__ = ["Agent", "check_action", "load_agent", "AGENT_NAMES", "MODELS_DIR"]
+
+#: Where the shipped trained controllers live (one run folder per algorithm).
+MODELS_DIR = Path(__file__).resolve().parent / "models"
+#: Names :func:`load_agent` knows besides paths.
+AGENT_NAMES = ("replay", "zv", "zvd", "ppo", "sac")
+
+
+def load_agent(name_or_path: str | Path) -> Agent:
+    """An agent by name, or a trained model saved by ``train.py`` by path.
+
+    * ``"replay"``: the paper's work cycle as actions, open loop;
+    * ``"zv"``, ``"zvd"``: the same cycle, every joint command input-shaped for the current sway period;
+    * ``"ppo"``, ``"sac"``: the trained controllers shipped in ``agents/models/``;
+    * a path: a run folder of ``train.py`` or a model zip in it. Loading a model is loading code
+      (pickles): only load files you trust.
+
+    Raises:
+        ValueError: for an unknown name that is not an existing path.
+        FileNotFoundError: for a shipped model that is not there.
+    """
+    key = str(name_or_path)
+    if key == "replay":
+        from .replay import ReplayAgent
+
+        return ReplayAgent()
+    if key in ("zv", "zvd"):
+        from .shaping import ShapedReplayAgent
+
+        return ShapedReplayAgent(kind=key)
+    from .sb3_agent import SB3Agent
+
+    if key in ("ppo", "sac"):
+        folder = MODELS_DIR / key
+        if not folder.exists():
+            raise FileNotFoundError(f"{key}: no shipped model in {folder} yet (train one with train.py --algo {key})")
+        return SB3Agent(folder, name=key)
+    path = Path(key)
+    if not path.exists():
+        raise ValueError(f"name_or_path: {key!r} is neither one of {AGENT_NAMES} nor an existing path")
+    return SB3Agent(path)

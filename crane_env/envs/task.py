@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..physics.actuators import joints_at, plan_accelerations
+from ..physics.actuators import joints_at, plan_joint
 from ..physics.dynamics import (
     AUX_AREA,
     AUX_FORCE,
@@ -323,17 +323,11 @@ def step_one(
     wind_load = scratch[_WIND : _WIND + 3]
     dt = config[C_DT]
 
-    plan_accelerations(
-        q,
-        qd,
-        action,
-        config[C_MAX_SPEED : C_MAX_SPEED + 4],
-        config[C_MAX_ACC : C_MAX_ACC + 4],
-        config[C_LIM_LO : C_LIM_LO + 4],
-        config[C_LIM_HI : C_LIM_HI + 4],
-        dt,
-        qdd,
-    )
+    for i in range(4):  # scalars: no arrays cross the call in the hot path
+        qdd[i] = plan_joint(
+            q[i], qd[i], action[i], config[C_MAX_SPEED + i], config[C_MAX_ACC + i],
+            config[C_LIM_LO + i], config[C_LIM_HI + i], dt,
+        )
     step = int(state[S_STEP])
     row = min(step, wind.shape[0] - 1)
     f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["braking_distance", "plan_accelerations", "joints_at", "joint_at"]
+__all__ = ["braking_distance", "plan_accelerations", "plan_joint", "joints_at", "joint_at"]
 
 @njit(cache=True, error_model="numpy")
 def braking_distance(v: float, a_max: float, dt: float) -> float:
@@ -97,15 +97,26 @@ def plan_accelerations(
         dt: control period (s).
     """
     for i in range(4):
-        c = min(1.0, max(-1.0, command[i]))
-        a = (c * max_speed[i] - qd[i]) / dt
-        a = min(max_acc[i], max(-max_acc[i], a))
-        # the overshoot grows with a: a command that keeps inside the envelope needs no search
-        if math.isfinite(limit_hi[i]) and _overshoot_high(a, q[i], qd[i], limit_hi[i], max_acc[i], dt) > 0.0:
-            a = _largest_safe_acc(q[i], qd[i], limit_hi[i], max_acc[i], dt)
-        if math.isfinite(limit_lo[i]) and _overshoot_high(-a, -q[i], -qd[i], -limit_lo[i], max_acc[i], dt) > 0.0:
-            a = _smallest_safe_acc(q[i], qd[i], limit_lo[i], max_acc[i], dt)
-        out[i] = a
+        out[i] = plan_joint(q[i], qd[i], command[i], max_speed[i], max_acc[i], limit_lo[i], limit_hi[i], dt)
+
+
+@njit(cache=True, error_model="numpy")
+def plan_joint(x: float, v: float, command: float, v_max: float, a_max: float, lo: float, hi: float, dt: float) -> float:
+    """The constant acceleration of one joint for one control period (scalars; see :func:`plan_accelerations`).
+
+    Args:
+        x, v: position and velocity at the period's start; command: normalised command (clipped here);
+        v_max, a_max: top speed and acceleration; lo, hi: bounds (±inf for none); dt: period (s).
+    """
+    c = min(1.0, max(-1.0, command))
+    a = (c * v_max - v) / dt
+    a = min(a_max, max(-a_max, a))
+    # the overshoot grows with a: a command that keeps inside the envelope needs no search
+    if math.isfinite(hi) and _overshoot_high(a, x, v, hi, a_max, dt) > 0.0:
+        a = _largest_safe_acc(x, v, hi, a_max, dt)
+    if math.isfinite(lo) and _overshoot_high(-a, -x, -v, -lo, a_max, dt) > 0.0:
+        a = _smallest_safe_acc(x, v, lo, a_max, dt)
+    return a
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,0 +1,90 @@
+"""The agent interface: every agent acts within bounds, the replay is the paper's cycle, models load."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import agents
+import crane_env
+from agents.base import Agent, check_action
+from agents.replay import ReplayAgent
+from crane_env import paper_cycle, simulate
+
+CALM_X = {"wind_speed": 20.0, "wind_direction": 0.0, "turbulence_intensity": 0.0, "gusts": False}
+
+
+def _episode(agent: Agent, steps: int = 900, **env_kwargs) -> list[dict]:
+    env = gym.make("CraneWind-v0", **env_kwargs)
+    obs, info = env.reset(seed=0)
+    agent.reset()
+    infos = [info]
+    for _ in range(steps):
+        action = agent.act(obs, info)
+        assert action.shape == (4,) and action.dtype == np.float32
+        assert np.all(action >= -1) and np.all(action <= 1)
+        obs, _, term, trunc, info = env.step(action)
+        infos.append(info)
+        if term or trunc:
+            break
+    return infos
+
+
+@pytest.mark.parametrize("name", ["replay", "zv", "zvd"])
+def test_named_agents_follow_the_interface(name: str) -> None:
+    agent = agents.load_agent(name)
+    assert isinstance(agent, Agent) and agent.name == name
+    infos = _episode(agent, steps=50)
+    # deterministic: the same episode twice gives the same actions
+    env = gym.make("CraneWind-v0")
+    obs, info = env.reset(seed=1)
+    agent.reset()
+    first = [agent.act(obs, info) for _ in range(30)]
+    agent.reset()
+    again = [agent.act(obs, info) for _ in range(30)]
+    assert np.array_equal(np.array(first), np.array(again)) and len(infos) == 51
+
+
+def test_replay_reproduces_simulate_of_the_paper_cycle() -> None:
+    infos = _episode(ReplayAgent(), **CALM_X)
+    assert len(infos) == 901 and infos[-1]["failure"] is None
+    ref = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="rk4")
+    coms = np.array([i["load_com"] for i in infos])
+    np.testing.assert_allclose(coms, ref.com, atol=1e-9)
+    np.testing.assert_allclose(infos[-1]["joints"], ref.joints[-1], atol=1e-12)
+
+
+def test_replay_holds_still_after_its_schedule() -> None:
+    agent = ReplayAgent(duration=1.0)
+    acts = [agent.act(np.zeros(34, np.float32), {}) for _ in range(15)]
+    assert np.all(acts[0] == [1, 0, 0, 0]) and np.all(acts[-1] == 0)
+
+
+def test_check_action() -> None:
+    np.testing.assert_array_equal(check_action([2.0, -3.0, 0.5, 0.0]), np.array([1, -1, 0.5, 0], np.float32))
+    with pytest.raises(ValueError, match="^action"):
+        check_action([np.nan, 0, 0, 0])
+
+
+def test_unknown_agent_and_missing_model_raise() -> None:
+    with pytest.raises(ValueError, match="^name_or_path"):
+        agents.load_agent("dqn")
+    if not (agents.MODELS_DIR / "ppo").exists():
+        with pytest.raises(FileNotFoundError, match="ppo"):
+            agents.load_agent("ppo")
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac"])
+def test_shipped_models_load_and_act(name: str) -> None:
+    if not (agents.MODELS_DIR / name).exists():
+        pytest.skip(f"no shipped {name} model yet (issue #4)")
+    infos = _episode(agents.load_agent(name), steps=100)
+    assert len(infos) > 1
+
+
+def test_package_layers() -> None:
+    # agents build on the env, never the other way round
+    import crane_env.envs.crane_wind as env_module
+
+    assert "agents" not in env_module.__dict__ and crane_env.__name__ == "crane_env"

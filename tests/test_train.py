@@ -1,0 +1,92 @@
+"""train.py: smoke runs of both algorithms, a trained model acting through load_agent, Ctrl-C and --resume."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import agents
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "train.py"), *args, "--no-progress"],
+        cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+    )
+
+
+@pytest.fixture(scope="module")
+def tiny_sac_config(tmp_path_factory) -> Path:
+    """SAC with learning starting at once, so a few hundred steps do train."""
+    hp = yaml.safe_load((ROOT / "agents/hyperparams/sac.yml").read_text())
+    hp["CraneWind-v0"].update(learning_starts=100, buffer_size=10_000, batch_size=64)
+    path = tmp_path_factory.mktemp("cfg") / "sac.yml"
+    path.write_text(yaml.safe_dump(hp))
+    return path
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac_config: Path) -> None:
+    out = tmp_path / algo
+    extra = ["--config", str(tiny_sac_config)] if algo == "sac" else []
+    steps = "512" if algo == "ppo" else "300"
+    res = _run("--algo", algo, "--timesteps", steps, "--n-envs", "2", "--seed", "1", "--out", str(out),
+               "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "256", *extra)
+    assert res.returncode == 0, res.stderr[-2000:]
+    for name in ("final_model.zip", "vecnormalize.pkl", "run.json", "best_model.zip", "evaluations.npz"):
+        assert (out / name).exists(), name
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["algo"] == algo and meta["final_timesteps"] >= int(steps)
+    assert list((out / "tb").rglob("events.out.tfevents.*"))  # TensorBoard logs
+    agent = agents.load_agent(out)
+    action = agent.act(np.zeros(34, np.float32), {})
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+
+
+def test_same_seed_same_model(tmp_path: Path) -> None:
+    runs = []
+    for k in range(2):
+        out = tmp_path / f"r{k}"
+        res = _run("--algo", "ppo", "--timesteps", "512", "--n-envs", "2", "--seed", "3", "--out", str(out),
+                   "--eval-freq", "100000", "--eval-episodes", "1", "--checkpoint-freq", "100000")
+        assert res.returncode == 0, res.stderr[-2000:]
+        runs.append(agents.load_agent(out / "final_model.zip"))
+    obs = np.linspace(-1, 1, 34).astype(np.float32)
+    assert np.array_equal(runs[0].act(obs, {}), runs[1].act(obs, {}))
+
+
+def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
+    out = tmp_path / "interrupted"
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--timesteps", "10000000", "--n-envs", "2",
+           "--seed", "0", "--out", str(out), "--eval-freq", "1000000", "--eval-episodes", "1",
+           "--checkpoint-freq", "1000000", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "run.json").exists():
+        time.sleep(0.5)
+    time.sleep(8)  # let it learn a few rollouts
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr[-2000:]
+    ckpts = list((out / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert len(ckpts) == 1 and "interrupted" in stdout
+    done = int(ckpts[0].stem.split("_")[-2])
+    assert done > 0
+    res = _run("--algo", "ppo", "--timesteps", str(done + 1024), "--n-envs", "2", "--seed", "0", "--out", str(out),
+               "--eval-freq", "1000000", "--eval-episodes", "1", "--checkpoint-freq", "1000000", "--resume")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert f"resuming from rl_model_{done}_steps.zip" in res.stdout
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["final_timesteps"] >= done + 1024
+    assert os.path.exists(out / "final_model.zip")
