@@ -149,6 +149,9 @@ def test_info_and_observation_agree() -> None:
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
     assert info["reward_terms"]["position"] == pytest.approx(-0.1 * info["position_error"])
     assert info["reward_terms"]["sway"] == pytest.approx(-2.0 * info["sway_angle"] ** 2)
+    d = info["position_error"]
+    assert info["reward_terms"]["precision"] == pytest.approx(-(1 - math.exp(-((d / 0.25) ** 2))))
+    assert info["reward_terms"]["failure"] == 0.0
     np.testing.assert_allclose(np.linalg.norm(info["attachment"] - info["tip"]), info["joints"][3], rtol=1e-12)
     assert info["cable_tension"] > 0 and info["failure"] is None
     # obs carries the anemometer reading; the wind at the tip and at the load are the same air without shear
@@ -205,7 +208,7 @@ def test_load_touching_the_ground_terminates() -> None:
     # the box's bottom face (1 m below C) reached the ground: C had come down to about 1 m
     assert info["load_com"][2] == pytest.approx(1.0, abs=0.03)
     steps_left = 900 - round(info["time"] / 0.1)
-    assert info["reward_terms"]["failure"] == pytest.approx(-2.0 * steps_left)
+    assert info["reward_terms"]["failure"] == pytest.approx(-5.0 * steps_left)
     # crashing early earns less than idling through the whole episode
     crash = _total_reward(CraneWindEnv(**CALM), np.array([0, 0, 0, 1.0], np.float32))
     idle = _total_reward(CraneWindEnv(**CALM), np.zeros(4, np.float32))
@@ -295,6 +298,7 @@ def test_fixed_area_and_absolute_wind_options() -> None:
         ({"render_mode": "ascii"}, "render_mode"),
         ({"reward_weights": {"speed": 1.0}}, "reward_weights"),
         ({"reward_weights": {"sway": -1.0}}, "reward_weights"),
+        ({"reward_weights": {"precision_scale": 0.0}}, "reward_weights"),
         ({"max_episode_steps": 0}, "max_episode_steps"),
     ],
 )

@@ -4,11 +4,11 @@ CraneWind-v0:
   policy: MlpPolicy
   n_envs: 16
   n_timesteps: 300000
-  normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
+  normalize: {norm_obs: true, norm_reward: true, gamma: 0.995}
   n_steps: 256
   batch_size: 512
   n_epochs: 10
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   learning_rate: 3.0e-4
   clip_range: 0.2

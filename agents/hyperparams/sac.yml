@@ -9,7 +9,7 @@ CraneWind-v0:
   learning_starts: 5000
   batch_size: 256
   tau: 0.005
-  gamma: 0.99
+  gamma: 0.995
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto

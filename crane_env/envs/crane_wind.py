@@ -55,6 +55,7 @@ def info_from_buffer(buf: np.ndarray) -> dict[str, Any]:
             "sway_rate": v[task.I_R_SWAY_RATE],
             "action_change": v[task.I_R_ACTION],
             "failure": v[task.I_R_FAILURE],
+            "precision": v[task.I_R_PRECISION],
         },
         "failure": task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
     }
@@ -129,12 +130,14 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    Per step, ``r = −0.1·d − 2·s² − 1·ṡ² − 0.01·|a − a_prev|²`` with ``d`` the distance of C to the target
-    (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and ``a`` the clipped action;
-    on a failure, also ``−2·(steps left)``, so that ending an episode early never beats enduring it
-    (terms ``position``, ``sway``, ``sway_rate``, ``action_change``, ``failure`` in
-    ``info["reward_terms"]``; the weights are the ``reward_weights`` argument). Hanging still at the
-    target scores 0; the paper's start, 15 m away, scores about −1.5 per step.
+    Per step, ``r = −0.1·d − (1 − exp(−(d/0.25)²)) − 2·s² − 1·ṡ² − 0.01·|a − a_prev|²`` with ``d`` the
+    distance of C to the target (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and
+    ``a`` the clipped action; the second term is a well a few decimetres wide that makes the last
+    decimetre matter. On a failure, also ``−5·(steps left)``, so that ending an episode early never
+    beats enduring it. Terms ``position``, ``precision``, ``sway``, ``sway_rate``, ``action_change``,
+    ``failure`` are in ``info["reward_terms"]``; the weights (and ``precision_scale``, 0.25 m) are the
+    ``reward_weights`` argument. Hanging still at the target scores 0; the paper's start, 15 m away,
+    scores about −2.5 per step.
 
     ## Starting State
 
@@ -167,8 +170,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``load``, ``crane``: :class:`~crane_env.LoadParams`, :class:`~crane_env.CraneParams`.
     * ``observe_wind``: include the anemometer in the observation.
     * ``render_mode``: ``"rgb_array"`` or ``"human"`` (pygame).
-    * ``reward_weights``: override terms of the reward (keys ``position``, ``sway``, ``sway_rate``,
-      ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
+    * ``reward_weights``: override terms of the reward (keys ``position``, ``precision``,
+      ``precision_scale``, ``sway``, ``sway_rate``, ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
       scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``rk4_substeps`` (2).
 
     ``reset(seed=..., options=...)``: ``options`` may override ``scenario``, ``wind_speed``,

@@ -219,6 +219,7 @@ class CraneWindVectorEnv(VectorEnv):
             "sway_rate": b[:, task.I_R_SWAY_RATE],
             "action_change": b[:, task.I_R_ACTION],
             "failure": b[:, task.I_R_FAILURE],
+            "precision": b[:, task.I_R_PRECISION],
         }
         out: dict[str, Any] = {}
         for key, value in info.items():

@@ -33,13 +33,16 @@ LOAD_RANGES: dict[str, tuple[float, float]] = {
 }
 
 #: Reward weights: per metre of position error, per rad² of sway, per (rad/s)² of rope swing rate,
-#: per squared change of the normalised action, and per step an episode's failure cuts off.
+#: per squared change of the normalised action, per step an episode's failure cuts off, and the depth
+#: of the precision well ``1 − exp(−(d / precision_scale)²)`` (``precision_scale`` in m).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "position": 0.1,
     "sway": 2.0,
     "sway_rate": 1.0,
     "action_change": 0.01,
-    "failure": 2.0,
+    "failure": 5.0,  # above any per-step cost in normal operation, so failing never pays
+    "precision": 1.0,
+    "precision_scale": 0.25,
 }
 
 # random scenario: joint ranges for start and target poses, and the clearance of the box above ground
@@ -114,6 +117,8 @@ class EnvOptions:
                 raise ValueError(f"reward_weights: unknown term {key!r}; terms are {sorted(weights)}")
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"reward_weights: {key} must be a finite weight >= 0, got {value!r}")
+            if key == "precision_scale" and value <= 0:
+                raise ValueError(f"reward_weights: precision_scale must be > 0 m, got {value!r}")
             weights[key] = float(value)
         wind = kwargs.pop("wind", None) or WindParams()
         if not isinstance(wind, WindParams):
@@ -192,6 +197,8 @@ class EnvOptions:
         config[task.C_W_SWAY_RATE] = weights["sway_rate"]
         config[task.C_W_ACTION] = weights["action_change"]
         config[task.C_W_FAILURE] = weights["failure"]
+        config[task.C_W_PRECISION] = weights["precision"]
+        config[task.C_PRECISION_SCALE] = weights["precision_scale"]
         config[task.C_Z_REF] = self.wind.reference_height
         config[task.C_SHEAR] = self.wind.shear_exponent
         config[task.C_OBSERVE_WIND] = 1.0 if self.observe_wind else 0.0

@@ -79,7 +79,9 @@ C_Z_REF = 24
 C_SHEAR = 25
 C_OBSERVE_WIND = 26
 C_W_FAILURE = 27
-C_OBS_LOW = 28  # observation bounds (the space's), OBS_DIM values each
+C_W_PRECISION = 28
+C_PRECISION_SCALE = 29
+C_OBS_LOW = 30  # observation bounds (the space's), OBS_DIM values each
 C_OBS_HIGH = C_OBS_LOW + 34
 CONFIG_LEN = C_OBS_HIGH + 34
 
@@ -105,10 +107,11 @@ I_R_SWAY = 41
 I_R_SWAY_RATE = 42
 I_R_ACTION = 43
 I_R_FAILURE = 44
-I_REWARD = 45
-I_ANEMOMETER = 46  # wind at the boom tip, as read now
-I_FAILURE = 49
-INFO_LEN = 50
+I_R_PRECISION = 45
+I_REWARD = 46
+I_ANEMOMETER = 47  # wind at the boom tip, as read now
+I_FAILURE = 50
+INFO_LEN = 51
 
 # --- observation (float32) ---------------------------------------------------------------------
 O_JOINTS = 0
@@ -370,7 +373,11 @@ def step_one(
     r_act = -config[C_W_ACTION] * change
     # failing must never pay: charge every step the failure cuts off at the failure weight
     r_fail = -config[C_W_FAILURE] * (config[C_MAX_STEPS] - state[S_STEP]) if code > 0 else 0.0
-    reward = r_pos + r_sway + r_rate + r_act + r_fail
+    # a well a few decimetres wide around the target: the linear term alone barely cares about the
+    # last decimetre, which is what placing a load is about
+    scaled = info[I_POS_ERR] / config[C_PRECISION_SCALE]
+    r_prec = -config[C_W_PRECISION] * (1.0 - math.exp(-scaled * scaled))
+    reward = r_pos + r_sway + r_rate + r_act + r_fail + r_prec
     if not math.isfinite(reward):
         reward = 0.0
         if code == FAIL_NONE:
@@ -380,6 +387,7 @@ def step_one(
     info[I_R_SWAY_RATE] = r_rate
     info[I_R_ACTION] = r_act
     info[I_R_FAILURE] = r_fail
+    info[I_R_PRECISION] = r_prec
     info[I_REWARD] = reward
     info[I_FAILURE] = code
     if code != FAIL_NONE:
