@@ -16,7 +16,7 @@ __all__ = ["Agent", "check_action", "load_agent", "AGENT_NAMES", "MODELS_DIR"]
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 #: Names :func:`load_agent` knows besides paths.
-AGENT_NAMES = ("replay", "zv", "zvd", "ppo", "sac")
+AGENT_NAMES = ("replay", "zv", "zvd", "direct_zv", "direct_zvd", "ppo", "sac")
 
 
 def load_agent(name_or_path: str | Path) -> Agent:
@@ -24,6 +24,8 @@ def load_agent(name_or_path: str | Path) -> Agent:
 
     * ``"replay"``: the paper's work cycle as actions, open loop;
     * ``"zv"``, ``"zvd"``: the same cycle, every joint command input-shaped for the current sway period;
+    * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a
+      slow joint trim (the classical reference motion);
     * ``"ppo"``, ``"sac"``: the trained controllers shipped in ``agents/models/``;
     * a path: a run folder of ``train.py`` or a model zip in it. Loading a model is loading code
       (pickles): only load files you trust.
@@ -41,6 +43,10 @@ def load_agent(name_or_path: str | Path) -> Agent:
         from .shaping import ShapedReplayAgent
 
         return ShapedReplayAgent(kind=key)
+    if key in ("direct_zv", "direct_zvd"):
+        from .direct import DirectShapedAgent
+
+        return DirectShapedAgent(kind=key.split("_")[1])
     from .sb3_agent import SB3Agent
 
     if key in ("ppo", "sac"):

@@ -88,3 +88,21 @@ def test_package_layers() -> None:
     import crane_env.envs.crane_wind as env_module
 
     assert "agents" not in env_module.__dict__ and crane_env.__name__ == "crane_env"
+
+
+@pytest.mark.parametrize("kind", ["zv", "zvd"])
+def test_direct_agent_goes_straight_to_the_target_pose(kind: str) -> None:
+    """All joints at once, shaped, then trimmed: in calm air the joints end on the target pose and the
+    transport is over within about the minimum time (20 s) plus the shaper's delay."""
+    agent = agents.load_agent(f"direct_{kind}")
+    env = gym.make("CraneWind-v0", wind_speed=0.0, turbulence_intensity=0.0, gusts=False)
+    obs, info = env.reset(seed=0)
+    agent.reset()
+    errors = []
+    for _ in range(900):
+        obs, _, term, trunc, info = env.step(agent.act(obs, info))
+        errors.append(np.abs(obs[8:12]).max())
+        assert not term
+    assert errors[-1] < 1e-3  # joint pose reached (rad or m)
+    assert max(errors[300:]) < 0.2  # the move was over by 30 s: only the trim is left after it
+    assert info["position_error"] < 0.1 and np.degrees(info["sway_angle"]) < 3.0

@@ -1,0 +1,82 @@
+"""A direct, input-shaped transport to the target pose: the classical reference motion.
+
+Unlike the paper's cycle (one joint after the other, 80 s), all four joints move at once, each at top
+speed for just the time its distance needs, so the transport takes about as long as the joint limits
+allow (20 s for the paper scenario). Every command is input-shaped online for the current sway period
+(:class:`~agents.shaping.OnlineShaper`), and once the shaped move has run out a slow proportional trim
+on the joint errors removes what the rate-limited drives and the rope-length tracking left over.
+
+It reads only the observation (joints, joint errors to the target pose), so it also serves as the
+reference motion under a residual RL policy.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from crane_env import CraneParams, LoadParams
+
+from .base import check_action
+from .shaping import OnlineShaper, pendulum_period
+
+__all__ = ["DirectShapedAgent", "OBS_JOINTS", "OBS_JOINT_ERROR"]
+
+OBS_JOINTS = slice(0, 4)  # φ (wrapped), r, θ, ρ in the CraneWind-v0 observation
+OBS_JOINT_ERROR = slice(8, 12)  # joint pose minus target pose (φ wrapped)
+_TRIM_TIME = 2.0  # s: time constant of the final joint trim (slow, so it excites little sway)
+
+
+class DirectShapedAgent:
+    """Move every joint straight to the target pose at once, ZV- or ZVD-shaped, then trim.
+
+    Args:
+        kind: shaper, ``"zv"`` or ``"zvd"``.
+        load, crane: the parameters the sway period and the drive limits come from.
+    """
+
+    def __init__(self, kind: str = "zv", load: LoadParams | None = None, crane: CraneParams | None = None) -> None:
+        self.crane = crane or CraneParams()
+        self.load = load or LoadParams()
+        self.shaper = OnlineShaper(kind, self.crane.control_period)
+        self.name = f"direct_{kind}"
+        self._schedule: np.ndarray | None = None
+        self._step = 0
+
+    def reset(self) -> None:
+        self.shaper.reset()
+        self._schedule = None
+        self._step = 0
+
+    def _plan(self, joint_error: np.ndarray) -> np.ndarray:
+        """Unshaped commands, (n, 4): full speed for whole periods, then one fractional period, so that
+        each joint's commanded displacement equals its distance to the target pose."""
+        dt = self.crane.control_period
+        per_period = np.asarray(self.crane.max_speeds) * dt  # displacement of one full-speed period
+        distance = -joint_error  # φ error is already the short way round
+        steps = np.abs(distance) / per_period
+        n = int(math.ceil(steps.max())) + 1
+        schedule = np.zeros((n, 4))
+        for i in range(4):
+            full = int(math.floor(steps[i]))
+            schedule[:full, i] = np.sign(distance[i])
+            schedule[full, i] = np.sign(distance[i]) * (steps[i] - full)
+        return schedule
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        error = obs[OBS_JOINT_ERROR]
+        if self._schedule is None:
+            self._schedule = self._plan(error)
+        k = self._step
+        self._step += 1
+        command = self._schedule[k] if k < len(self._schedule) else np.zeros(4)
+        period = pendulum_period(float(obs[OBS_JOINTS][3]), self.load, self.crane.gravity)
+        shaped = self.shaper.step(command, period)
+        delays, _ = self.shaper.delays_and_amplitudes(period)
+        if k >= len(self._schedule) + int(delays.max()):
+            # the shaped move is over: trim the remaining joint error slowly
+            shaped = -error / (_TRIM_TIME * np.asarray(self.crane.max_speeds))
+        return check_action(shaped)
