@@ -27,7 +27,7 @@ import yaml
 HYPERPARAMS = Path(__file__).resolve().parent / "agents" / "hyperparams"
 ENV_ID = "CraneWind-v0"
 # keys of the YAML block that configure this script rather than the algorithm
-SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs")
+SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs", "residual")
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -61,14 +61,19 @@ def load_hyperparams(path: Path) -> dict[str, Any]:
     return dict(blocks[ENV_ID])
 
 
-def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
-    """The native batch of ``n_envs`` environments as an SB3 VecEnv, with episode statistics."""
+def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], residual: dict[str, Any] | None) -> Any:
+    """The native batch of ``n_envs`` environments as an SB3 VecEnv, with episode statistics; with
+    ``residual`` ({reference, scale}) the policy's actions correct a reference agent's."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from crane_env.envs.sb3 import CraneWindSB3VecEnv
 
     venv = CraneWindSB3VecEnv(num_envs=n_envs, **env_kwargs)
     venv.seed(seed)
+    if residual:
+        from agents.residual import ResidualVecEnv
+
+        venv = ResidualVecEnv(venv, residual["reference"], residual["scale"])
     return VecMonitor(venv)
 
 
@@ -108,8 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)  # the envs use the other core; small MLPs gain nothing from more
 
     # --- environments: training batch and a separate evaluation batch on the paper scenario -------
-    train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs", {})))
-    eval_env = make_vec_env(min(args.eval_episodes, 8), args.seed + 10_000, dict(hp.get("eval_env_kwargs", {})))
+    residual = hp.get("residual")  # {reference: agent name, scale: weight of the policy's correction}
+    train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs", {})), residual)
+    eval_env = make_vec_env(
+        min(args.eval_episodes, 8), args.seed + 10_000, dict(hp.get("eval_env_kwargs", {})), residual
+    )
     norm = hp.get("normalize") or {}
     resume = latest_checkpoint(ckpt_dir) if args.resume else None
     if args.resume and resume is None:
@@ -152,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     meta = {
         "algo": args.algo, "seed": args.seed, "n_envs": n_envs, "timesteps": total, "config": str(config_path),
-        "hyperparams": hp, "command": " ".join(sys.argv),
+        "hyperparams": hp, "residual": residual, "command": " ".join(sys.argv),
     }
     (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
 

@@ -47,14 +47,30 @@ def load_agent(name_or_path: str | Path) -> Agent:
         from .direct import DirectShapedAgent
 
         return DirectShapedAgent(kind=key.split("_")[1])
-    from .sb3_agent import SB3Agent
-
     if key in ("ppo", "sac"):
         folder = MODELS_DIR / key
         if not folder.exists():
             raise FileNotFoundError(f"{key}: no shipped model in {folder} yet (train one with train.py --algo {key})")
-        return SB3Agent(folder, name=key)
+        return _trained(folder, key)
     path = Path(key)
     if not path.exists():
         raise ValueError(f"name_or_path: {key!r} is neither one of {AGENT_NAMES} nor an existing path")
-    return SB3Agent(path)
+    return _trained(path, None)
+
+
+def _trained(path: Path, name: str | None) -> Agent:
+    """A run of train.py: the policy alone, or reference + policy for a residual run."""
+    import json
+
+    from .sb3_agent import SB3Agent, resolve_model
+
+    policy = SB3Agent(path, name=name)
+    meta = resolve_model(path)[0].parent / "run.json"
+    residual = json.loads(meta.read_text()).get("residual") if meta.exists() else None
+    if not residual:
+        return policy
+    from .residual import ResidualAgent
+
+    return ResidualAgent(
+        load_agent(residual["reference"]), policy, residual["scale"], name=f"{policy.name} (residual on {residual['reference']})"
+    )

@@ -90,3 +90,22 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     meta = json.loads((out / "run.json").read_text())
     assert meta["final_timesteps"] >= done + 1024
     assert os.path.exists(out / "final_model.zip")
+
+
+def test_residual_run_acts_as_reference_plus_policy(tmp_path: Path) -> None:
+    """A residual config trains a correction; load_agent returns reference + scale · policy."""
+    out = tmp_path / "residual"
+    res = _run("--config", str(ROOT / "agents/hyperparams/ppo_residual.yml"), "--timesteps", "512", "--n-envs", "2",
+               "--seed", "0", "--out", str(out), "--eval-freq", "100000", "--eval-episodes", "1",
+               "--checkpoint-freq", "100000")
+    assert res.returncode == 0, res.stderr[-2000:]
+    agent = agents.load_agent(out)
+    assert "residual on direct_zv" in agent.name
+    import gymnasium as gym
+
+    env = gym.make("CraneWind-v0")
+    obs, info = env.reset(seed=0)
+    agent.reset()
+    reference, policy = agents.load_agent("direct_zv"), agents.load_agent(out / "final_model.zip").policy
+    expected = np.clip(reference.act(obs, info) + 0.3 * policy.act(obs, info), -1, 1)
+    np.testing.assert_allclose(agent.act(obs, info), expected, atol=1e-6)
