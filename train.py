@@ -149,11 +149,19 @@ def main(argv: list[str] | None = None) -> int:
                 train_env.save(str(out / "best_model_vecnormalize.pkl"))
             return True
 
+    class FixedSeedEval(EvalCallback):
+        """Evaluate on the same wind draws every time, so evaluations compare policies, not weather."""
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(args.seed + 10_000)
+            return super()._on_step()
+
     checkpoint = CheckpointCallback(
         save_freq=max(1, args.checkpoint_freq // n_envs), save_path=str(ckpt_dir),
         save_replay_buffer=args.algo == "sac", save_vecnormalize=bool(norm),
     )
-    evaluation = EvalCallback(
+    evaluation = FixedSeedEval(
         eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
         best_model_save_path=str(out), log_path=str(out), deterministic=True, verbose=0,
         callback_on_new_best=SaveNormalizationWithBest(),

@@ -109,3 +109,31 @@ def test_residual_run_acts_as_reference_plus_policy(tmp_path: Path) -> None:
     reference, policy = agents.load_agent("direct_zv"), agents.load_agent(out / "final_model.zip").policy
     expected = np.clip(reference.act(obs, info) + 0.3 * policy.act(obs, info), -1, 1)
     np.testing.assert_allclose(agent.act(obs, info), expected, atol=1e-6)
+
+
+def test_learning_curve_plot(tmp_path: Path) -> None:
+    from agents.learning_curve import main as plot_main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    np.savez(run / "evaluations.npz", timesteps=np.array([100, 200, 300]), results=np.array([[-3.0, -2.0], [-2.0, -1.0], [-1.0, 0.0]]),
+             ep_lengths=np.ones((3, 2)))
+    (run / "run.json").write_text(json.dumps({"algo": "ppo", "residual": {"reference": "direct_zv", "scale": 0.3}}))
+    out = tmp_path / "lc.png"
+    assert plot_main([str(run), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 5000
+
+
+def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
+    """With a frozen policy (learning rate 0, no normalisation) every evaluation scores the same:
+    the evaluation episodes are reseeded each time, so they compare policies, not weather."""
+    hp = yaml.safe_load((ROOT / "agents/hyperparams/ppo.yml").read_text())
+    hp["CraneWind-v0"].update(learning_rate=0.0, normalize=None)
+    cfg = tmp_path / "frozen.yml"
+    cfg.write_text(yaml.safe_dump(hp))
+    out = tmp_path / "frozen"
+    res = _run("--config", str(cfg), "--timesteps", "1536", "--n-envs", "2", "--seed", "0", "--out", str(out),
+               "--eval-freq", "512", "--eval-episodes", "2", "--checkpoint-freq", "100000")
+    assert res.returncode == 0, res.stderr[-2000:]
+    results = np.load(out / "evaluations.npz")["results"]
+    assert len(results) >= 2 and np.all(results == results[0])
