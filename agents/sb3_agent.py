@@ -37,6 +37,8 @@ def resolve_model(path: str | Path) -> tuple[Path, str, Path | None]:
     if not p.exists():
         raise FileNotFoundError(f"model not found: {p}")
     meta = p.parent / "run.json"
+    if not meta.exists() and (p.parent.parent / "run.json").exists():  # a checkpoint in checkpoints/
+        meta = p.parent.parent / "run.json"
     algo = json.loads(meta.read_text())["algo"] if meta.exists() else None
     if algo not in ALGOS:
         raise ValueError(f"algo: cannot tell the algorithm of {p} (expected run.json with one of {ALGOS})")
@@ -52,12 +54,14 @@ class SB3Agent:
     Args:
         path: a run folder of ``train.py`` or a model zip (trusted files only: see the module docstring).
         name: the agent's name in tables (default: the folder's name).
+        stats: the VecNormalize file to use instead of the one found beside the model.
     """
 
-    def __init__(self, path: str | Path, name: str | None = None) -> None:
+    def __init__(self, path: str | Path, name: str | None = None, stats: str | Path | None = None) -> None:
         from stable_baselines3 import PPO, SAC
 
         model_path, algo, stats_path = resolve_model(path)
+        stats_path = Path(stats) if stats is not None else stats_path  # e.g. a checkpoint's own statistics
         self.algo = algo
         self.model = {"ppo": PPO, "sac": SAC}[algo].load(model_path, device="cpu")
         self.name = name or model_path.parent.name

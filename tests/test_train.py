@@ -137,3 +137,28 @@ def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-2000:]
     results = np.load(out / "evaluations.npz")["results"]
     assert len(results) >= 2 and np.all(results == results[0])
+
+
+def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
+    from agents.select_checkpoint import candidates
+    from agents.select_checkpoint import main as select
+
+    run = tmp_path / "run"
+    res = _run("--config", str(ROOT / "agents/hyperparams/ppo_residual.yml"), "--timesteps", "1024", "--n-envs", "2",
+               "--seed", "0", "--out", str(run), "--eval-freq", "100000", "--eval-episodes", "1", "--checkpoint-freq", "512")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert [c[0] for c in candidates(run)] == [512, 1024, 1024]  # two checkpoints and the final model
+    shipped = tmp_path / "shipped"
+    assert select([str(run), "--out", str(shipped), "--episodes", "1", "--seed", "5"]) == 0
+    selection = json.loads((shipped / "selection.json").read_text())
+    best = selection["best"]
+    assert len(selection["scores"]) == 3 and best in selection["scores"]
+    assert all((-best["success_rate"], best["median_settle_time"]) <= (-s["success_rate"], s["median_settle_time"])
+               for s in selection["scores"])
+    agent = agents.load_agent(shipped)
+    assert "residual on direct_zv" in agent.name
+    import gymnasium as gym
+
+    obs, info = gym.make("CraneWind-v0").reset(seed=0)
+    agent.reset()
+    assert agent.act(obs, info).shape == (4,)
