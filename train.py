@@ -7,7 +7,8 @@ Read top to bottom: options -> hyperparameters (YAML, rl-zoo3 layout) -> environ
 vector env through its SB3 adapter, observations normalised by VecNormalize) -> model (new, or the
 last checkpoint with --resume) -> callbacks (checkpoints, evaluation on the paper scenario keeping the
 best model, TensorBoard) -> learn (Ctrl-C saves a checkpoint) -> save. Without arguments it runs a short
-PPO training (a few minutes on 2 cores) and prints the benchmark table against the paper's replay.
+PPO training (300 000 steps of the residual policy on direct_zv, a few minutes on 2 cores) and prints
+the benchmark table against the paper's replay.
 
 A run folder holds: best_model.zip + best_model_vecnormalize.pkl (chosen by evaluation),
 final_model.zip + vecnormalize.pkl, checkpoints/, evaluations.npz, tb/ (TensorBoard), run.json.
@@ -91,8 +92,9 @@ def latest_checkpoint(folder: Path) -> tuple[Path, Path | None, Path | None] | N
 def main(argv: list[str] | None = None) -> int:
     default_run = argv is None and len(sys.argv) == 1
     args = parse_args(argv)
-    if default_run:  # the README's main job: a short PPO run, then the benchmark table
-        args.timesteps, args.benchmark_episodes = 200_000, 5
+    if default_run:  # the README's main job: a short residual PPO run, then the benchmark table
+        args.timesteps, args.benchmark_episodes = 300_000, 5
+        args.config, args.out = HYPERPARAMS / "ppo_residual.yml", Path("runs") / "ppo_residual_quick"
 
     import torch
     from stable_baselines3 import PPO, SAC
