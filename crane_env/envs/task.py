@@ -398,6 +398,8 @@ def step_one(
     return reward, code
 
 
+# Two drivers on purpose: compiling one Python function twice (with and without parallel=True) would
+# share one numba cache entry, and a cached parallel build could be loaded for the serial one.
 @njit(cache=True, error_model="numpy")
 def step_batch(
     states: np.ndarray,
