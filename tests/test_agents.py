@@ -84,10 +84,20 @@ def test_shipped_models_load_and_act(name: str) -> None:
 
 
 def test_package_layers() -> None:
-    # agents build on the env, never the other way round
-    import crane_env.envs.crane_wind as env_module
+    """Imports run one way: the physics knows nothing above it, and crane_env never imports agents."""
+    import ast
+    from pathlib import Path
 
-    assert "agents" not in env_module.__dict__ and crane_env.__name__ == "crane_env"
+    root = Path(crane_env.__file__).resolve().parent
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+                level = getattr(node, "level", 0)
+                assert not any(n.split(".")[0] == "agents" for n in names if level == 0), path
+                if "physics" in path.parts and level:
+                    # relative imports from the physics core stay inside it
+                    assert level == 1, f"{path} imports from above the physics core"
 
 
 @pytest.mark.parametrize("kind", ["zv", "zvd"])
