@@ -62,6 +62,25 @@ def load_hyperparams(path: Path) -> dict[str, Any]:
     return dict(blocks[ENV_ID])
 
 
+def resolve_schedules(algo_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """rl-zoo3's ``lin_<value>`` strings for ``learning_rate`` and ``clip_range``: decay linearly from
+    <value> to 0 over the run (SB3's LinearSchedule, which pickles by reference into saved models)."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    out = dict(algo_kwargs)
+    for key in ("learning_rate", "clip_range"):
+        value = out.get(key)
+        if isinstance(value, str):
+            if not value.startswith("lin_"):
+                raise ValueError(f"{key}: expected a number or 'lin_<number>', got {value!r}")
+            try:
+                start = float(value[4:])
+            except ValueError:
+                raise ValueError(f"{key}: expected a number or 'lin_<number>', got {value!r}") from None
+            out[key] = LinearSchedule(start, 0.0, 1.0)
+    return out
+
+
 def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], residual: dict[str, Any] | None) -> Any:
     """The native batch of ``n_envs`` environments as an SB3 VecEnv, with episode statistics; with
     ``residual`` ({reference, scale}) the policy's actions correct a reference agent's."""
@@ -107,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     hp = load_hyperparams(config_path)
     n_envs = args.n_envs or int(hp.get("n_envs", 8))
     total = args.timesteps or int(hp.get("n_timesteps", 100_000))
-    algo_kwargs = {k: v for k, v in hp.items() if k not in SCRIPT_KEYS}
+    algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})
     out = args.out or Path("runs") / f"{args.algo}_seed{args.seed}"
     ckpt_dir = out / "checkpoints"
     ckpt_dir.mkdir(parents=True, exist_ok=True)

@@ -162,3 +162,18 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     obs, info = gym.make("CraneWind-v0").reset(seed=0)
     agent.reset()
     assert agent.act(obs, info).shape == (4,)
+
+
+def test_linear_schedules_decay_to_zero_and_bad_strings_raise() -> None:
+    sys.path.insert(0, str(ROOT))
+    import train
+
+    kwargs = train.resolve_schedules({"learning_rate": "lin_3e-4", "clip_range": 0.2, "n_steps": 8})
+    lr = kwargs["learning_rate"]
+    # SB3 calls schedules with the progress remaining: 1 at the start, 0 at the end
+    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == pytest.approx(0.0)
+    assert kwargs["clip_range"] == 0.2 and kwargs["n_steps"] == 8
+    with pytest.raises(ValueError, match="learning_rate"):
+        train.resolve_schedules({"learning_rate": "exp_3e-4"})
+    with pytest.raises(ValueError, match="clip_range"):
+        train.resolve_schedules({"clip_range": "lin_x"})
