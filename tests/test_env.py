@@ -162,6 +162,37 @@ def test_info_and_observation_agree() -> None:
     assert np.array_equal(info["load_com"], com)
 
 
+def test_the_env_steps_the_same_wind_process_as_sample_wind_series() -> None:
+    """The wind the env applies is the physics.wind process with the episode's mean wind and stream
+    seeds, period by period, gusts included; switching gusts off leaves its turbulence unchanged."""
+    from crane_env.physics.wind import WindParams, wind_parameters, wind_series
+
+    env = CraneWindEnv(wind_speed=12.0)
+    winds, anemometer = [], []
+    _, info = env.reset(seed=5)
+    anemometer.append(info["anemometer"])
+    ep = env.episode
+    for _ in range(899):
+        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+        assert not (term or trunc)
+        winds.append(info["wind_velocity"])
+        anemometer.append(info["anemometer"])
+    params = ep.wind
+    expected = wind_series(wind_parameters(params, 0.1), ep.streams.copy(), 900)
+    # no shear by default: the load and the tip feel the reference-height wind
+    assert np.array_equal(np.array(winds), expected[:899])
+    assert np.array_equal(np.array(anemometer), expected)
+    assert np.std(np.array(winds)[:, 2]) > 0.1  # turbulence is on
+
+    no_gusts = wind_series(wind_parameters(WindParams(**{**params.__dict__, "gusts": False}), 0.1), ep.streams.copy(), 900)
+    c, s = math.cos(params.mean_direction), math.sin(params.mean_direction)
+    along = lambda w: w[:, 0] * c + w[:, 1] * s  # noqa: E731
+    cross = lambda w: -w[:, 0] * s + w[:, 1] * c  # noqa: E731
+    assert np.abs(along(expected) - along(no_gusts)).max() > 1.0  # this episode has a gust
+    np.testing.assert_allclose(cross(no_gusts), cross(expected), atol=1e-12)
+    np.testing.assert_array_equal(no_gusts[:, 2], expected[:, 2])
+
+
 def test_paper_target_and_start() -> None:
     env = CraneWindEnv(**CALM)
     obs, info = env.reset(seed=0)

@@ -196,6 +196,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self._info = np.zeros(task.INFO_LEN)
         self._scratch = np.zeros(task.SCRATCH_LEN)
         self._action = np.zeros(4)
+        self._streams = np.zeros(task.N_STREAMS, dtype=np.uint64)  # the wind's streams, advanced by the kernel
         self._episode: Episode | None = None
         self._done = False
         self._renderer = None
@@ -212,7 +213,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         episode_options = self.options.with_reset_options(options)
         self._episode = draw_episode(self.np_random, episode_options)
         ep = self._episode
-        code = task.reset_one(ep.state, ep.episode, ep.wind_series, self._config, self._obs, self._info, self._scratch)
+        self._streams[:] = ep.streams
+        code = task.reset_one(ep.state, ep.episode, self._streams, self._config, self._obs, self._info, self._scratch)
         if code != 0:
             raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
         self._done = False
@@ -224,7 +226,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         ep = self.episode
         self._action[:] = np.asarray(action, dtype=np.float64).reshape(4)
         reward, code = task.step_one(
-            ep.state, ep.episode, ep.wind_series, self._config, self._action, self._obs, self._info, self._scratch
+            ep.state, ep.episode, self._streams, self._config, self._action, self._obs, self._info, self._scratch
         )
         if code == task.BAD_ACTION:
             raise ValueError(f"action: must be finite, got {np.asarray(action).tolist()}")

@@ -80,7 +80,7 @@ class CraneWindVectorEnv(VectorEnv):
         self._config = o.config_array()
         self._states = np.zeros((n, task.STATE_LEN))
         self._episodes_arr = np.zeros((n, task.EPISODE_LEN))
-        self._winds = np.zeros((n, o.max_episode_steps + 1, 3))
+        self._streams = np.zeros((n, task.N_STREAMS), dtype=np.uint64)
         self._obs = np.zeros((n, o.observation_size), dtype=np.float32)
         self._infos = np.zeros((n, task.INFO_LEN))
         self._scratch = np.zeros((n, task.SCRATCH_LEN))
@@ -103,9 +103,9 @@ class CraneWindVectorEnv(VectorEnv):
         self._episodes[i] = ep
         self._states[i] = ep.state
         self._episodes_arr[i] = ep.episode
-        self._winds[i] = ep.wind_series
+        self._streams[i] = ep.streams
         code = task.reset_one(
-            self._states[i], self._episodes_arr[i], self._winds[i], self._config, self._obs[i], self._infos[i], self._scratch[i]
+            self._states[i], self._episodes_arr[i], self._streams[i], self._config, self._obs[i], self._infos[i], self._scratch[i]
         )
         if code != 0:
             raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
@@ -154,7 +154,7 @@ class CraneWindVectorEnv(VectorEnv):
         self._step_batch(
             self._states,
             self._episodes_arr,
-            self._winds,
+            self._streams,
             self._config,
             self._actions,
             self._obs,

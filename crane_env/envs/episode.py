@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,8 @@ from ..physics.aerodynamics import effective_area
 from ..physics.integrators import plan_joint_trajectory
 from ..physics.kinematics import tip_position
 from ..physics.params import CraneParams, LoadParams, pack_model
-from ..physics.wind import WindParams, draw_wind
+from ..physics.prng import seed_streams
+from ..physics.wind import N_STREAMS, WindParams, pack_wind
 from ..scenarios import paper_cycle
 from . import task
 
@@ -175,6 +177,12 @@ class EnvOptions:
             gusts=checked.gusts,
         )
 
+    @cached_property
+    def paper_fixed_part(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the paper scenario's episodes share with the options' load (computed once; a
+        cached_property writes the instance's __dict__, which a frozen dataclass allows)."""
+        return _fixed_part(self, self.load)
+
     @property
     def observation_size(self) -> int:
         return task.OBS_DIM if self.observe_wind else task.OBS_DIM_NO_WIND
@@ -250,7 +258,8 @@ class Episode:
         target: where the centre of mass hangs at rest below the target pose (m).
         wind_speed, wind_direction: the mean wind drawn for this episode (m/s; rad, blowing toward).
         options: the options it was drawn with.
-        state, episode, wind_series: the task kernel's arrays.
+        state, episode: the task kernel's arrays at the start (the kernel starts the wind process);
+        streams: the seeds of the wind's random streams (uint64, the kernel advances a copy).
     """
 
     load: LoadParams
@@ -262,7 +271,7 @@ class Episode:
     options: EnvOptions
     state: np.ndarray
     episode: np.ndarray
-    wind_series: np.ndarray
+    streams: np.ndarray
 
     @property
     def wind(self) -> WindParams:
@@ -316,48 +325,67 @@ def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams)
     raise RuntimeError("could not draw a pose with the load clear of the ground; check the crane's limits")
 
 
+def _fixed_part(options: EnvOptions, load: LoadParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(start pose, target pose, target, kernel episode array) of the paper scenario: the same every
+    episode unless the load is drawn, so the environments compute it once per options."""
+    crane = options.crane
+    start = np.asarray(crane.start_pose, dtype=float)
+    target_pose = np.array(paper_end_pose(crane), dtype=float)
+    target = _hanging_com(target_pose, crane, load)
+    episode = np.zeros(task.EPISODE_LEN)
+    model = pack_model(load, crane, relative_wind=options.relative_wind)
+    episode[task.E_MODEL : task.E_MODEL + model.size] = model
+    episode[task.E_TARGET : task.E_TARGET + 3] = target
+    episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+    return start, target_pose, target, episode
+
+
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     """Draw one episode from ``rng`` in a fixed order: load, scenario poses, wind speed and direction,
-    then the wind series."""
+    then the seeds of the wind's streams (the wind itself is drawn period by period in the kernel)."""
     crane = options.crane
     u = rng.random(5)  # always drawn, so the draws after it line up whatever the options
     load = options.load
     if options.randomize_load:
         values = {k: lo + (hi - lo) * x for (k, (lo, hi)), x in zip(LOAD_RANGES.items(), u)}
         load = LoadParams(attach_height=values["height"] / 2, **values)
+    fixed_part = None
     if options.scenario == "paper":
-        start = np.asarray(crane.start_pose, dtype=float)
-        target_pose = paper_end_pose(crane)
+        if options.randomize_load:
+            fixed_part = _fixed_part(options, load)
+        else:  # a reset's hot path: everything but the wind is the same every episode
+            fixed_part = options.paper_fixed_part
+        start, target_pose, target, template = fixed_part
     else:
         start = _random_pose(rng, crane, load)
         target_pose = _random_pose(rng, crane, load)
+        target = _hanging_com(target_pose, crane, load)
     lo, hi = options.wind_speed
     speed = lo + (hi - lo) * rng.random()
     direction_draw = 2 * math.pi * rng.random()
     direction = direction_draw if options.wind_direction is None else options.wind_direction
-    series = draw_wind(
-        rng,
-        options.wind,
-        options.max_episode_steps + 1,
-        crane.control_period,
-        speed,
-        direction,
-        options.turbulence_intensity,
-        options.gusts,
+    streams = seed_streams(rng, N_STREAMS)
+    w = options.wind
+    wind = pack_wind(
+        speed, direction, options.turbulence_intensity, *w.length_scales, w.gust_rate if options.gusts else 0.0,
+        *w.gust_amplitude, w.gust_duration, crane.control_period,
     )
 
-    fixed = None
-    if options.effective_area == "fixed":  # the upright box seen along the mean wind
-        fixed = effective_area(np.eye(3), math.cos(direction), math.sin(direction), 0.0, load.length, load.width, load.height)
-    model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
-    target = _hanging_com(target_pose, crane, load)
-    episode = np.empty(task.EPISODE_LEN)
-    episode[task.E_MODEL : task.E_MODEL + model.size] = model
-    episode[task.E_TARGET : task.E_TARGET + 3] = target
-    episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+    if fixed_part is not None and options.effective_area == "variable":
+        episode = template.copy()
+    else:
+        fixed = None
+        if options.effective_area == "fixed":  # the upright box seen along the mean wind
+            fixed = effective_area(
+                np.eye(3), math.cos(direction), math.sin(direction), 0.0, load.length, load.width, load.height
+            )
+        model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
+        episode = np.zeros(task.EPISODE_LEN)
+        episode[task.E_MODEL : task.E_MODEL + model.size] = model
+        episode[task.E_TARGET : task.E_TARGET + 3] = target
+        episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+    episode[task.E_WIND : task.E_WIND + wind.size] = wind
     state = np.zeros(task.STATE_LEN)
     state[task.S_Y + 4] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
     state[task.S_Q : task.S_Q + 4] = start
-    return Episode(
-        load, start, np.asarray(target_pose, dtype=float).copy(), target, speed, direction, options, state, episode, series
-    )
+    return Episode(load, start.copy(), target_pose.copy(), target.copy(), speed, direction, options, state, episode, streams)

@@ -7,10 +7,10 @@ layouts below are the contract between this kernel and the Python classes.
 Per-environment arrays:
 
 * ``state`` (``STATE_LEN``, mutable): physics state y, joints q, joint velocities qd, previous action,
-  step count, last height of the load's centre;
+  step count, last height of the load's centre, the wind process and its value for the current period;
 * ``episode`` (``EPISODE_LEN``, constant over an episode): packed model (load, drag options), target
-  point, target joint pose;
-* ``wind`` (max_steps + 1, 3): the episode's wind at the reference height, one row per control period;
+  point, target joint pose, packed wind parameters;
+* ``streams`` (``N_STREAMS``, uint64): the random streams of the episode's wind process, seeded at reset;
 * ``scratch`` (``SCRATCH_LEN``): workspace, so the hot path allocates nothing.
 
 Shared ``config`` (``CONFIG_LEN``): drive limits, control period, sub-steps, episode length, sway
@@ -45,7 +45,7 @@ from ..physics.dynamics import (
 from ..physics.integrators import FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, rk4_period
 from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
 from ..physics.rotation import quat_to_matrix
-from ..physics.wind import height_factor
+from ..physics.wind import N_STREAMS, WIND_PARAMS_SIZE, WIND_STATE_SIZE, height_factor, wind_advance, wind_at, wind_start
 
 # --- state -------------------------------------------------------------------------------------
 S_Y = 0
@@ -54,13 +54,16 @@ S_QD = S_Q + 4
 S_PREV_ACTION = S_QD + 4
 S_STEP = S_PREV_ACTION + 4
 S_Z_LOAD = S_STEP + 1
-STATE_LEN = S_Z_LOAD + 1
+S_WIND_PROC = S_Z_LOAD + 1  # the wind process (physics.wind WS_* layout)
+S_WIND_NOW = S_WIND_PROC + WIND_STATE_SIZE  # wind at the reference height over the current period (m/s)
+STATE_LEN = S_WIND_NOW + 3
 
 # --- episode -----------------------------------------------------------------------------------
 E_MODEL = 0
 E_TARGET = E_MODEL + MODEL_SIZE
 E_TARGET_POSE = E_TARGET + 3
-EPISODE_LEN = E_TARGET_POSE + 4
+E_WIND = E_TARGET_POSE + 4  # packed wind parameters (physics.wind WP_* layout)
+EPISODE_LEN = E_WIND + WIND_PARAMS_SIZE
 
 # --- config ------------------------------------------------------------------------------------
 C_MAX_SPEED = 0
@@ -155,6 +158,8 @@ SCRATCH_LEN = _ROT + 9
 
 @njit(cache=True, error_model="numpy")
 def _wrap(angle: float) -> float:
+    if -math.pi <= angle < math.pi:  # the common case; the modulo costs more than the rest of a joint
+        return angle
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -162,7 +167,6 @@ def _wrap(angle: float) -> float:
 def _measure(
     state: np.ndarray,
     episode: np.ndarray,
-    wind: np.ndarray,
     config: np.ndarray,
     qdd: np.ndarray,
     wind_load: np.ndarray,
@@ -210,11 +214,10 @@ def _measure(
     dz = phys[OBS_COM + 2] - episode[E_TARGET + 2]
     info[I_POS_ERR] = math.sqrt(dx * dx + dy * dy + dz * dz)
     state[S_Z_LOAD] = phys[OBS_COM + 2]
-    # the anemometer reads the air at the tip now (row `step` holds from now on)
-    row = min(step, wind.shape[0] - 1)
+    # the anemometer reads the air at the tip now (the current period's wind)
     f_tip = height_factor(phys[OBS_TIP + 2], config[C_Z_REF], config[C_SHEAR])
     for i in range(3):
-        info[I_ANEMOMETER + i] = wind[row, i] * f_tip
+        info[I_ANEMOMETER + i] = state[S_WIND_NOW + i] * f_tip
 
     # sway angles in the x-z and y-z planes and their rates
     sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
@@ -269,7 +272,7 @@ def _measure(
 def reset_one(
     state: np.ndarray,
     episode: np.ndarray,
-    wind: np.ndarray,
+    streams: np.ndarray,
     config: np.ndarray,
     obs: np.ndarray,
     info: np.ndarray,
@@ -289,10 +292,14 @@ def reset_one(
     # the load's height for the wind profile at t = 0: below the tip by the rope and the offset
     phys = scratch[_PHYS : _PHYS + OBS_SIZE]
     observe(state[S_Y : S_Y + STATE_SIZE], state[S_Q : S_Q + 4], state[S_QD : S_QD + 4], model, phys)
+    wp = episode[E_WIND : E_WIND + WIND_PARAMS_SIZE]
+    wind_start(wp, state[S_WIND_PROC : S_WIND_PROC + WIND_STATE_SIZE], streams)
+    w = wind_at(wp, state[S_WIND_PROC : S_WIND_PROC + WIND_STATE_SIZE], 0.0)
     f = height_factor(phys[OBS_COM + 2], config[C_Z_REF], config[C_SHEAR])
     for i in range(3):
-        wind_load[i] = wind[0, i] * f
-    code = _measure(state, episode, wind, config, qdd, wind_load, obs, info, scratch)
+        state[S_WIND_NOW + i] = w[i]
+        wind_load[i] = w[i] * f
+    code = _measure(state, episode, config, qdd, wind_load, obs, info, scratch)
     for i in range(I_R_POSITION, I_REWARD + 1):
         info[i] = 0.0
     info[I_FAILURE] = code
@@ -303,7 +310,7 @@ def reset_one(
 def step_one(
     state: np.ndarray,
     episode: np.ndarray,
-    wind: np.ndarray,
+    streams: np.ndarray,
     config: np.ndarray,
     action: np.ndarray,
     obs: np.ndarray,
@@ -332,10 +339,9 @@ def step_one(
             config[C_LIM_LO + i], config[C_LIM_HI + i], dt,
         )
     step = int(state[S_STEP])
-    row = min(step, wind.shape[0] - 1)
     f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])
     for i in range(3):
-        wind_load[i] = wind[row, i] * f
+        wind_load[i] = state[S_WIND_NOW + i] * f
     k = scratch[_K : _K + 5 * STATE_SIZE].reshape((5, STATE_SIZE))
     code = rk4_period(
         y,
@@ -351,7 +357,14 @@ def step_one(
     )
     joints_at(dt, q, qd, qdd, q, qd)
     state[S_STEP] = step + 1
-    measured = _measure(state, episode, wind, config, qdd, wind_load, obs, info, scratch)
+    # the wind of the next period: drawn now, from the episode's streams, whatever happened above
+    wp = episode[E_WIND : E_WIND + WIND_PARAMS_SIZE]
+    ws = state[S_WIND_PROC : S_WIND_PROC + WIND_STATE_SIZE]
+    wind_advance(wp, ws, streams, (step + 1) * dt)
+    w = wind_at(wp, ws, (step + 1) * dt)
+    for i in range(3):
+        state[S_WIND_NOW + i] = w[i]
+    measured = _measure(state, episode, config, qdd, wind_load, obs, info, scratch)
     if code == FAIL_NONE:
         code = measured
 
@@ -404,7 +417,7 @@ def step_one(
 def step_batch(
     states: np.ndarray,
     episodes: np.ndarray,
-    winds: np.ndarray,
+    streams: np.ndarray,
     config: np.ndarray,
     actions: np.ndarray,
     obs: np.ndarray,
@@ -416,7 +429,7 @@ def step_batch(
     """:func:`step_one` over a batch, serially (small batches: no thread start-up cost)."""
     for i in range(states.shape[0]):
         rewards[i], codes[i] = step_one(
-            states[i], episodes[i], winds[i], config, actions[i], obs[i], infos[i], scratch[i]
+            states[i], episodes[i], streams[i], config, actions[i], obs[i], infos[i], scratch[i]
         )
 
 
@@ -424,7 +437,7 @@ def step_batch(
 def step_batch_parallel(
     states: np.ndarray,
     episodes: np.ndarray,
-    winds: np.ndarray,
+    streams: np.ndarray,
     config: np.ndarray,
     actions: np.ndarray,
     obs: np.ndarray,
@@ -436,7 +449,7 @@ def step_batch_parallel(
     """:func:`step_one` over a batch, environments spread over numba's threads."""
     for i in prange(states.shape[0]):
         rewards[i], codes[i] = step_one(
-            states[i], episodes[i], winds[i], config, actions[i], obs[i], infos[i], scratch[i]
+            states[i], episodes[i], streams[i], config, actions[i], obs[i], infos[i], scratch[i]
         )
 
 
@@ -446,6 +459,7 @@ __all__ = [
     "CONFIG_LEN",
     "INFO_LEN",
     "SCRATCH_LEN",
+    "N_STREAMS",
     "OBS_DIM",
     "OBS_DIM_NO_WIND",
     "FAILURE_NAMES",

@@ -1,8 +1,10 @@
 """Stochastic wind: mean wind, IEC turbulence, extreme operating gusts, height profile (MODEL.md §4).
 
-The wind field is uniform in the horizontal and a function of time (and, optionally, height), so a
-whole episode's wind can be drawn up front from one generator: :func:`sample_wind_series` returns the
-wind at the reference height for every control period. The load then feels
+The wind field is uniform in the horizontal and a function of time (and, optionally, height). It is a
+compiled process stepped once per control period (:func:`wind_start`, :func:`wind_at`,
+:func:`wind_advance`) over two random streams (:mod:`.prng`) seeded from the caller's generator, so
+the environments draw it inside their compiled step and :func:`sample_wind_series` returns the same
+history for studies outside them. The load feels
 ``series[k] · height_factor(z_load)`` during period k, and an anemometer at the boom tip reads
 ``series[k] · height_factor(z_tip)`` — the true air velocity there, the tip's own motion removed.
 
@@ -27,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .prng import exponential, normal_pair, seed_streams, uniform
+
 __all__ = [
     "WindParams",
     "sample_wind_series",
@@ -35,7 +39,15 @@ __all__ = [
     "gust_profile",
     "height_factor",
     "gust_speed",
-    "draw_wind",
+    "pack_wind",
+    "wind_parameters",
+    "wind_start",
+    "wind_at",
+    "wind_advance",
+    "wind_series",
+    "WIND_PARAMS_SIZE",
+    "WIND_STATE_SIZE",
+    "N_STREAMS",
 ]
 
 
@@ -133,11 +145,38 @@ def gust_profile(tau: np.ndarray, amplitude: float, duration: float) -> np.ndarr
     return out
 
 
+# --- the wind process: parameters, state, start, sample, advance ---------------------------------
+# packed parameters of one episode's wind (pack_wind)
+WP_MEAN = 0  # U (m/s)
+WP_COS = 1  # cos β
+WP_SIN = 2  # sin β
+WP_SIGMA = 3  # σ_u, σ_v, σ_w (m/s), 3 values
+WP_DECAY = 6  # e^(−Δt/τ) per component, 3 values
+WP_SCALE = 9  # σ·√(1 − e^(−2Δt/τ)) per component, 3 values
+WP_GUST_RATE = 12  # (1/s); 0: no gusts
+WP_GUST_LOW = 13  # V_g range (m/s)
+WP_GUST_HIGH = 14
+WP_GUST_DURATION = 15  # T (s)
+WP_DT = 16  # period (s)
+WIND_PARAMS_SIZE = 17
+
+# state of the process (float64), advanced once per period
+WS_TURB = 0  # turbulence u, v, w (m/s), 3 values
+WS_GUST_START = 3  # start of the current or next gust (s); inf: none
+WS_GUST_AMP = 4  # its V_g (m/s)
+WS_SPARE = 5  # the unused normal of the last polar pair
+WS_HAS_SPARE = 6
+WIND_STATE_SIZE = 7
+
+# the two streams of the generator state (prng): turbulence and gusts apart, so switching gusts off
+# leaves the turbulence of an episode unchanged
+STREAM_TURBULENCE = 0
+STREAM_GUSTS = 1
+N_STREAMS = 2
+
+
 @njit(cache=True, error_model="numpy")
-def _assemble(
-    normals: np.ndarray,
-    gaps: np.ndarray,
-    unit_amplitudes: np.ndarray,
+def pack_wind(
     mean_speed: float,
     direction: float,
     intensity: float,
@@ -150,38 +189,104 @@ def _assemble(
     gust_duration: float,
     dt: float,
 ) -> np.ndarray:
-    """The wind series from raw draws: exact OU steps for (u, v, w) from a stationary start, gusts on
-    u at Poisson arrivals (their duration is dead time, so they never overlap), rotated to the world."""
-    n = (normals.shape[0] - 3) // 3
+    """The packed parameters (``WP_*``) of a wind process stepped every ``dt`` (s); arguments as in
+    :class:`WindParams` (``gust_rate`` 0 switches gusts off). They must already be valid."""
+    out = np.empty(WIND_PARAMS_SIZE)
     su = _sigma_u(mean_speed, intensity)
-    sig = (su * _SIGMA_RATIOS[0], su * _SIGMA_RATIOS[1], su * _SIGMA_RATIOS[2])
     speed = max(mean_speed, 1.0)
-    decay = (math.exp(-dt * speed / length_u), math.exp(-dt * speed / length_v), math.exp(-dt * speed / length_w))
-    scale = (
-        sig[0] * math.sqrt(1.0 - decay[0] ** 2),
-        sig[1] * math.sqrt(1.0 - decay[1] ** 2),
-        sig[2] * math.sqrt(1.0 - decay[2] ** 2),
+    out[WP_MEAN] = mean_speed
+    out[WP_COS] = math.cos(direction)
+    out[WP_SIN] = math.sin(direction)
+    lengths = (length_u, length_v, length_w)
+    for j in range(3):
+        sigma = su * _SIGMA_RATIOS[j]
+        decay = math.exp(-dt * speed / lengths[j])
+        out[WP_SIGMA + j] = sigma
+        out[WP_DECAY + j] = decay
+        out[WP_SCALE + j] = sigma * math.sqrt(1.0 - decay * decay)
+    out[WP_GUST_RATE] = gust_rate
+    out[WP_GUST_LOW] = gust_low
+    out[WP_GUST_HIGH] = gust_high
+    out[WP_GUST_DURATION] = gust_duration
+    out[WP_DT] = dt
+    return out
+
+
+def wind_parameters(params: WindParams, dt: float) -> np.ndarray:
+    """:func:`pack_wind` for a :class:`WindParams`."""
+    lu, lv, lw = params.length_scales
+    lo, hi = params.gust_amplitude
+    rate = params.gust_rate if params.gusts else 0.0
+    return pack_wind(
+        params.mean_speed, params.mean_direction, params.turbulence_intensity, lu, lv, lw, rate, lo, hi,
+        params.gust_duration, dt,
     )
-    u, v, w = sig[0] * normals[0], sig[1] * normals[1], sig[2] * normals[2]
-    c, s = math.cos(direction), math.sin(direction)
-    out = np.empty((n, 3))
-    g = 0  # current gust
-    start = gaps[0] / gust_rate if gust_rate > 0.0 else math.inf
-    for k in range(n):
-        t = k * dt
-        while t > start + gust_duration:  # that gust is over: the next arrives after a gap
-            g += 1
-            start = start + gust_duration + gaps[g] / gust_rate if g < gaps.shape[0] else math.inf
-        along = mean_speed + u
-        if t >= start:
-            along += gust_speed(t - start, gust_low + (gust_high - gust_low) * unit_amplitudes[g], gust_duration)
-        out[k, 0] = along * c - v * s
-        out[k, 1] = along * s + v * c
-        out[k, 2] = w
-        e = 3 + 3 * k
-        u = decay[0] * u + scale[0] * normals[e]
-        v = decay[1] * v + scale[1] * normals[e + 1]
-        w = decay[2] * w + scale[2] * normals[e + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _normal(ws: np.ndarray, streams: np.ndarray) -> float:
+    if ws[WS_HAS_SPARE] > 0.5:
+        ws[WS_HAS_SPARE] = 0.0
+        return ws[WS_SPARE]
+    a, b = normal_pair(streams, STREAM_TURBULENCE)
+    ws[WS_SPARE] = b
+    ws[WS_HAS_SPARE] = 1.0
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def _next_gust(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray, after: float) -> None:
+    """Schedule the gust that follows a unit-rate exponential gap (scaled by the rate) after ``after``."""
+    gap = exponential(streams, STREAM_GUSTS)
+    unit = uniform(streams, STREAM_GUSTS)
+    rate = wp[WP_GUST_RATE]
+    ws[WS_GUST_START] = after + gap / rate if rate > 0.0 else math.inf
+    ws[WS_GUST_AMP] = wp[WP_GUST_LOW] + (wp[WP_GUST_HIGH] - wp[WP_GUST_LOW]) * unit
+
+
+@njit(cache=True, error_model="numpy")
+def wind_start(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray) -> None:
+    """Start the process at t = 0: turbulence from its stationary distribution, the first gust."""
+    ws[WS_HAS_SPARE] = 0.0
+    for j in range(3):
+        ws[WS_TURB + j] = wp[WP_SIGMA + j] * _normal(ws, streams)
+    _next_gust(wp, ws, streams, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def wind_at(wp: np.ndarray, ws: np.ndarray, t: float) -> tuple[float, float, float]:
+    """Wind velocity (m/s, world frame, at the reference height) of the current period, which starts
+    at time ``t`` (s): mean plus turbulence along (u), across (v) and up (w), plus the gust on u."""
+    along = wp[WP_MEAN] + ws[WS_TURB]
+    if t >= ws[WS_GUST_START]:
+        along += gust_speed(t - ws[WS_GUST_START], ws[WS_GUST_AMP], wp[WP_GUST_DURATION])
+    v = ws[WS_TURB + 1]
+    c, s = wp[WP_COS], wp[WP_SIN]
+    return along * c - v * s, along * s + v * c, ws[WS_TURB + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def wind_advance(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray, t_next: float) -> None:
+    """Step the process to the next period, which starts at ``t_next`` (s): one exact OU step of each
+    turbulence component; a gust that is over is followed by the next (its duration is dead time, so
+    gusts never overlap). Three normals per period whatever the parameters."""
+    for j in range(3):
+        ws[WS_TURB + j] = wp[WP_DECAY + j] * ws[WS_TURB + j] + wp[WP_SCALE + j] * _normal(ws, streams)
+    duration = wp[WP_GUST_DURATION]
+    while t_next > ws[WS_GUST_START] + duration:
+        _next_gust(wp, ws, streams, ws[WS_GUST_START] + duration)
+
+
+@njit(cache=True, error_model="numpy")
+def wind_series(wp: np.ndarray, streams: np.ndarray, n_steps: int) -> np.ndarray:
+    """``n_steps`` periods of the process from its start, one row (m/s, world) per period."""
+    ws = np.zeros(WIND_STATE_SIZE)
+    wind_start(wp, ws, streams)
+    out = np.empty((n_steps, 3))
+    dt = wp[WP_DT]
+    for k in range(n_steps):
+        out[k, 0], out[k, 1], out[k, 2] = wind_at(wp, ws, k * dt)
+        wind_advance(wp, ws, streams, (k + 1) * dt)
     return out
 
 
@@ -194,49 +299,24 @@ def height_factor(z: float, reference_height: float, shear_exponent: float) -> f
 
 
 def sample_wind_series(rng: np.random.Generator, params: WindParams, n_steps: int, dt: float) -> np.ndarray:
-    """Draw an episode's wind at the reference height, one value per control period.
+    """Draw a wind history at the reference height, one value per period.
 
-    Every call makes the same number of draws from ``rng`` whatever the speeds, turbulence and gust
-    settings (only ``n_steps``, ``dt`` and ``gust_duration`` count), in a fixed order, so episodes stay
-    reproducible and aligned across configurations.
+    This runs the same compiled process the environments step (:func:`wind_start`,
+    :func:`wind_at`, :func:`wind_advance`), from streams seeded by ``rng``: two words are drawn
+    from ``rng`` whatever the parameters, and the turbulence and the gusts have streams of their own,
+    so episodes stay reproducible and aligned across settings.
 
     Args:
-        rng: the generator (the env's ``np_random``).
+        rng: the generator (an env's ``np_random``, or ``np.random.default_rng(seed)``).
         params: the wind parameters.
-        n_steps: number of values (periods) to draw.
-        dt: control period (s).
+        n_steps: number of values (periods) to draw, >= 1.
+        dt: period (s), > 0.
 
     Returns:
         (n_steps, 3) wind velocity in the world frame (m/s); row k holds over ``[k·dt, (k+1)·dt)``.
     """
-    return draw_wind(
-        rng, params, n_steps, dt, params.mean_speed, params.mean_direction, params.turbulence_intensity, params.gusts
-    )
-
-
-def draw_wind(
-    rng: np.random.Generator,
-    template: WindParams,
-    n_steps: int,
-    dt: float,
-    mean_speed: float,
-    mean_direction: float,
-    turbulence_intensity: float,
-    gusts: bool,
-) -> np.ndarray:
-    """:func:`sample_wind_series` with the episode's mean wind, turbulence and gust switch given apart
-    from the template's other settings (the environments' reset path, which builds no dataclass).
-    The arguments must already be valid (as :class:`WindParams` would check)."""
     if n_steps < 1:
         raise ValueError(f"n_steps: must be >= 1, got {n_steps}")
-    n_gusts = int(n_steps * dt // template.gust_duration) + 2  # the most that fit without overlapping
-    normals = rng.standard_normal(3 * n_steps + 3)  # stationary start, then one triple per step
-    gaps = rng.exponential(1.0, size=n_gusts)  # unit-rate gaps, scaled by the gust rate
-    unit_amplitudes = rng.random(n_gusts)
-    lo, hi = template.gust_amplitude
-    lu, lv, lw = template.length_scales
-    rate = template.gust_rate if gusts else 0.0
-    return _assemble(
-        normals, gaps, unit_amplitudes, float(mean_speed), float(mean_direction), float(turbulence_intensity),
-        lu, lv, lw, rate, lo, hi, template.gust_duration, dt,
-    )
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: must be a finite period > 0 s, got {dt!r}")
+    return wind_series(wind_parameters(params, dt), seed_streams(rng, N_STREAMS), int(n_steps))
