@@ -7,8 +7,9 @@ Run from the repository root::
 The workload is the paper's 90 s work cycle (:func:`crane_env.paper_cycle`) in a steady 20 m/s wind along
 +x. In one run the script measures:
 
-(a) ``rk4`` — ``crane_env.simulate(..., method="rk4")``: the fixed-step numba RK4 the environments use
-    (2 sub-steps per 0.1 s control period);
+(a) ``rk4`` — ``crane_env.simulate(..., method="rk4")``: the fixed-step numba RK4 (2 sub-steps per
+    0.1 s control period), the issue's yardstick; ``dp5`` — ``method="dp5"``, the fixed-step
+    Dormand–Prince 5 the environments step (one step per control period), shown alongside;
 (b) ``accurate`` — ``method="accurate"``: scipy DOP853 with rtol = atol = 1e-10. This run is also the
     reference solution for every error below;
 (c) ``paper`` — ``method="paper"``: scipy RK45 with a 1 ms step cap (the paper's ode45 setting);
@@ -313,19 +314,20 @@ def main(argv: list[str] | None = None) -> int:
     # warm-up (numba compilation, caches); the reference solution is the accurate warm-up run
     results: dict[str, crane_env.SimulationResult] = {}
     results["rk4"] = run_simulate("rk4")
+    results["dp5"] = run_simulate("dp5")
     results["accurate"] = run_simulate("accurate")
     run_simulate("paper", duration=1.0)  # same compiled code, 1 s instead of 90 s
     ref = results["accurate"]
 
     timings: dict[str, Timing] = {}
-    for method in ("rk4", "accurate"):
+    for method in ("rk4", "dp5", "accurate"):
         timings[method], res = time_call(lambda m=method: run_simulate(m), args.repeats)
         if not np.array_equal(res.com, results[method].com):
             print(f"warning: {method} is not deterministic across calls", file=sys.stderr)
     timings["paper"], results["paper"] = time_call(lambda: run_simulate("paper"), paper_repeats, 1)
 
     methods: dict[str, MethodResult] = {}
-    for method in ("rk4", "accurate", "paper"):
+    for method in ("rk4", "dp5", "accurate", "paper"):
         res, tm = results[method], timings[method]
         max_err, final_err = com_errors(res, ref)
         methods[method] = MethodResult(

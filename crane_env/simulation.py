@@ -21,7 +21,9 @@ from .physics.integrators import (
     evaluate_samples,
     integrate_accurate,
     plan_joint_trajectory,
-    rollout_rk4,
+    SCHEME_DP5,
+    SCHEME_RK4,
+    rollout_fixed,
 )
 from .physics.kinematics import tip_kinematics
 from .physics.params import CraneParams, LoadParams, pack_model
@@ -30,7 +32,8 @@ from .physics.rotation import bryant_to_matrix, matrix_to_quat
 __all__ = ["simulate", "SimulationResult", "initial_state", "plan_open_loop", "OpenLoopPlan", "METHODS"]
 
 #: Integration methods of :func:`simulate`.
-METHODS = ("accurate", "rk4", "paper")
+METHODS = ("accurate", "dp5", "rk4", "paper")
+_DEFAULT_SUBSTEPS = {"dp5": 1, "rk4": 2}  # per control period
 
 Controls = np.ndarray | Callable[[float], Sequence[float]] | None
 
@@ -271,7 +274,7 @@ def simulate(
     rtol: float = 1e-10,
     atol: float = 1e-10,
     sample_dt: float = 0.1,
-    rk4_substeps: int = 2,
+    substeps: int | None = None,
     progress: bool = False,
 ) -> SimulationResult:
     """Simulate the crane and its load under open-loop velocity commands and a steady wind.
@@ -290,12 +293,14 @@ def simulate(
         initial_velocity: velocity of P at t = 0 (m/s), tangent to the rope sphere.
         initial_bryant: Bryant angles at t = 0 (rad).
         initial_omega: angular velocity at t = 0 (rad/s, world frame).
-        method: ``"accurate"`` (DOP853, ``rtol``/``atol``), ``"rk4"`` (the fixed-step numba core the
-            environment uses, ``rk4_substeps`` per control period) or ``"paper"`` (RK45 with a 1 ms step
+        method: ``"accurate"`` (DOP853, ``rtol``/``atol``), ``"dp5"`` (fixed-step Dormand–Prince 5, the
+            numba core the environments step, one step per control period), ``"rk4"`` (fixed-step
+            classical RK4, two sub-steps per control period) or ``"paper"`` (RK45 with a 1 ms step
             cap, the paper's ode45 setting, with Matlab's default tolerances 1e-3/1e-6).
         rtol, atol: tolerances of the accurate solver.
-        sample_dt: spacing of the returned samples (s); with ``"rk4"`` a whole number of control periods.
-        rk4_substeps: RK4 sub-steps per control period (>= 1).
+        sample_dt: spacing of the returned samples (s); with ``"dp5"`` and ``"rk4"`` a whole number of
+            control periods.
+        substeps: steps per control period of ``"dp5"`` or ``"rk4"`` (>= 1; default 1 and 2).
         progress: show a progress bar (tqdm) for the adaptive solvers.
 
     Returns:
@@ -324,22 +329,26 @@ def simulate(
     n = qdd.shape[0]
     if not (isinstance(sample_dt, (int, float)) and math.isfinite(sample_dt) and 0 < sample_dt <= duration):
         raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
-    if not (isinstance(rk4_substeps, (int, np.integer)) and rk4_substeps >= 1):
-        raise ValueError(f"rk4_substeps: must be an integer >= 1, got {rk4_substeps!r}")
+    if substeps is None:
+        substeps = _DEFAULT_SUBSTEPS.get(method, 1)
+    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
+        raise ValueError(f"substeps: must be an integer >= 1, got {substeps!r}")
     for name, tol in (("rtol", rtol), ("atol", atol)):
         if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"{name}: must be > 0, got {tol!r}")
 
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     sample_times = np.arange(n_samples) * sample_dt
-    if method == "rk4":
+    if method in _DEFAULT_SUBSTEPS:
         stride = _whole_periods(sample_dt, dt, "sample_dt")
-        states_all, code, done = rollout_rk4(y0, q, qd, qdd, winds, model, dt, int(rk4_substeps))
+        scheme = SCHEME_DP5 if method == "dp5" else SCHEME_RK4
+        states_all, code, done = rollout_fixed(y0, q, qd, qdd, winds, model, dt, int(substeps), scheme)
         idx = np.arange(0, done + 1, stride)
         times, states = idx * dt, states_all[idx]
         periods = np.maximum(idx - 1, 0)
         t_fail = (done + 1) * dt if code != FAIL_NONE else math.nan
-        n_rhs = 4 * int(rk4_substeps) * done
+        # dp5: a fresh first stage per period (the accelerations and wind jump there), then six per step
+        n_rhs = (4 * int(substeps) if method == "rk4" else 6 * int(substeps) + 1) * done
     else:
         bar = None
         if progress:

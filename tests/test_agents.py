@@ -49,7 +49,7 @@ def test_named_agents_follow_the_interface(name: str) -> None:
 def test_replay_reproduces_simulate_of_the_paper_cycle() -> None:
     infos = _episode(ReplayAgent(), **CALM_X)
     assert len(infos) == 901 and infos[-1]["failure"] is None
-    ref = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="rk4")
+    ref = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="dp5")
     coms = np.array([i["load_com"] for i in infos])
     np.testing.assert_allclose(coms, ref.com, atol=1e-9)
     np.testing.assert_allclose(infos[-1]["joints"], ref.joints[-1], atol=1e-12)

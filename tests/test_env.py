@@ -204,7 +204,7 @@ def test_paper_target_and_start() -> None:
 
 
 def test_replaying_the_paper_cycle_matches_the_accurate_solver() -> None:
-    """Turbulence off, gusts off, 20 m/s along x: the env's 900 RK4 steps end within 2 mm of DOP853."""
+    """Turbulence off, gusts off, 20 m/s along x: the env's 900 steps end within 2 mm of DOP853."""
     env = CraneWindEnv(wind_speed=20.0, wind_direction=0.0, turbulence_intensity=0.0, gusts=False)
     env.reset(seed=0)
     coms = []
@@ -217,6 +217,9 @@ def test_replaying_the_paper_cycle_matches_the_accurate_solver() -> None:
     err = np.linalg.norm(np.array(coms) - ref.com[1:], axis=1)
     assert err[-1] < 2e-3 and err.max() < 2e-3, f"final {err[-1]:.2e} m, max {err.max():.2e} m"
     np.testing.assert_allclose(info["joints"], ref.joints[-1], atol=1e-12)
+    # the env steps exactly simulate()'s fixed-step core: one numba integrator, not a second copy
+    fixed = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="dp5")
+    np.testing.assert_allclose(np.array(coms), fixed.com[1:], rtol=0, atol=1e-12)
 
 
 def test_truncation_at_the_time_limit() -> None:

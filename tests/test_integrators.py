@@ -1,4 +1,5 @@
-"""The fast RK4 against the accurate solver, and reproducibility of the compiled core."""
+"""The fixed-step integrators (DP5, the environments'; RK4) against the accurate solver, and
+reproducibility of the compiled core."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from crane_env import paper_cycle, simulate
 def cycle_runs() -> dict[str, object]:
     controls = paper_cycle()
     return {
-        m: simulate(controls, duration=90.0, wind_speed=20.0, wind_direction=0.0, method=m) for m in ("accurate", "rk4")
+        m: simulate(controls, duration=90.0, wind_speed=20.0, wind_direction=0.0, method=m) for m in ("accurate", "rk4", "dp5")
     }
 
 
@@ -26,8 +27,44 @@ def test_rk4_matches_the_accurate_solver_on_the_paper_cycle(cycle_runs) -> None:
     # the comparison is not vacuous: the load moved metres and swung tens of degrees
     assert np.ptp(acc.com[:, 0]) > 5.0 and np.degrees(acc.sway_angle.max()) > 10.0
     # and a coarse RK4 does show an error: the test can tell integrators apart
-    coarse = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, method="rk4", rk4_substeps=1)
+    coarse = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, method="rk4", substeps=1)
     assert np.linalg.norm(acc.com - coarse.com, axis=1).max() > err.max()
+
+
+def test_dp5_matches_the_accurate_solver_with_one_step_per_period(cycle_runs) -> None:
+    """The environments' integrator: one Dormand–Prince 5 step per 0.1 s stays within 0.5 mm of
+    DOP853 over the paper cycle with 20 m/s wind (seen: 0.21 mm), where one RK4 step per period errs
+    by 3.5 mm."""
+    acc, dp5 = cycle_runs["accurate"], cycle_runs["dp5"]
+    err = np.linalg.norm(acc.com - dp5.com, axis=1)
+    assert err.max() < 5e-4, f"max |ΔC| = {err.max():.3e} m"
+    coarse_rk4 = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, method="rk4", substeps=1)
+    assert np.linalg.norm(acc.com - coarse_rk4.com, axis=1).max() > 5 * err.max()
+    # halving the step shrinks the error by about 2^5 where the truncation error dominates
+    fine = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="dp5", substeps=2)
+    assert np.linalg.norm(acc.com - fine.com, axis=1).max() < err.max() / 8
+
+
+def test_dp5_leaves_the_end_of_period_evaluation_in_aux() -> None:
+    """FSAL: after a period, aux holds the tension, force and area of a fresh RHS at the new state."""
+    from crane_env.physics.dynamics import AUX_SIZE, STATE_SIZE, rhs
+    from crane_env.physics.integrators import DP5_SCRATCH_ROWS, dp5_period
+    from crane_env.simulation import plan_open_loop
+
+    plan = plan_open_loop(paper_cycle(), duration=90.0, wind_speed=15.0, wind_direction=0.5)
+    y = plan.y0.copy()
+    k, aux = np.zeros((DP5_SCRATCH_ROWS, STATE_SIZE)), np.zeros(AUX_SIZE)
+    for p in range(200):  # into the slewing, where the tip accelerates
+        assert dp5_period(y, plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, plan.dt, 1, k, aux) == 0
+    dy, fresh = np.zeros(STATE_SIZE), np.zeros(AUX_SIZE)
+    p = 199
+    rhs(plan.dt, y, plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, dy, fresh)
+    np.testing.assert_array_equal(aux, fresh)
+    np.testing.assert_array_equal(k[6], dy)
+    # the tension changes by kN per period here, so a value left from an earlier stage would show
+    start = np.zeros(AUX_SIZE)
+    rhs(0.0, y, plan.q[p + 1], plan.qd[p + 1], plan.qdd[p + 1], plan.winds[p + 1], plan.model, dy, start)
+    assert abs(aux[0] - 7000 * 9.81) > 1000 and abs(aux[0] - start[0]) > 1.0
 
 
 def test_wind_changes_the_cycle(cycle_runs) -> None:

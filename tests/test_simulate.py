@@ -77,7 +77,7 @@ def test_initial_state_is_what_was_asked() -> None:
         ({"duration": 1.0, "sample_dt": 0.0}, "sample_dt"),
         ({"duration": 1.0, "sample_dt": 0.05, "method": "rk4"}, "sample_dt"),
         ({"duration": 1.0, "rtol": 0.0}, "rtol"),
-        ({"duration": 1.0, "rk4_substeps": 0}, "rk4_substeps"),
+        ({"duration": 1.0, "substeps": 0}, "substeps"),
         ({"duration": 1.0, "initial_offset": (0.0, 0.0, -4.0)}, "initial_offset"),
         ({"duration": 1.0, "initial_offset": (0.0, 0.0, 5.0)}, "initial_offset"),
         ({"duration": 1.0, "initial_offset": (1.0, 0.0)}, "initial_offset"),

@@ -91,7 +91,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The physics is the validated 6-DOF model of :mod:`crane_env.physics` (rigid box on an inextensible
     rope from the boom tip, drag on the box's projected area, rate-limited joint drives), stepped by
-    the numba RK4 core, two sub-steps per 0.1 s control period. Episodes last 900 steps (90 s).
+    the numba core with one fixed Dormand–Prince 5 step per 0.1 s control period (within 0.21 mm of
+    the adaptive DOP853 solution on the paper's cycle). Episodes last 900 steps (90 s).
 
     ## Action Space
 
@@ -172,7 +173,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``render_mode``: ``"rgb_array"`` or ``"human"`` (pygame).
     * ``reward_weights``: override terms of the reward (keys ``position``, ``precision``,
       ``precision_scale``, ``sway``, ``sway_rate``, ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
-      scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``rk4_substeps`` (2).
+      scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``substeps`` (1: Dormand–Prince 5 steps per control period).
 
     ``reset(seed=..., options=...)``: ``options`` may override ``scenario``, ``wind_speed``,
     ``wind_direction``, ``turbulence_intensity`` and ``gusts`` for that episode.

@@ -85,7 +85,7 @@ class EnvOptions:
     max_sway: float = math.radians(30.0)
     reward_weights: tuple[tuple[str, float], ...] = tuple(DEFAULT_REWARD_WEIGHTS.items())
     wind: WindParams = field(default_factory=WindParams)
-    rk4_substeps: int = 2
+    substeps: int = 1  # fixed Dormand–Prince 5 steps per control period
 
     @classmethod
     def create(cls, **kwargs: Any) -> EnvOptions:
@@ -125,9 +125,9 @@ class EnvOptions:
         wind = kwargs.pop("wind", None) or WindParams()
         if not isinstance(wind, WindParams):
             raise ValueError(f"wind: expected WindParams, got {type(wind).__name__}")
-        substeps = kwargs.pop("rk4_substeps", 2)
+        substeps = kwargs.pop("substeps", 1)
         if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
-            raise ValueError(f"rk4_substeps: expected an integer >= 1, got {substeps!r}")
+            raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
         flags = {}
         for name in ("gusts", "relative_wind", "randomize_load", "observe_wind"):
             value = kwargs.pop(name, getattr(cls, name))
@@ -147,7 +147,7 @@ class EnvOptions:
             max_episode_steps=int(steps),
             reward_weights=tuple(weights.items()),
             wind=wind,
-            rk4_substeps=int(substeps),
+            substeps=int(substeps),
             **flags,
         )
 
@@ -197,7 +197,7 @@ class EnvOptions:
         config[task.C_LIM_LO : task.C_LIM_LO + 4] = crane.limits[:, 0]
         config[task.C_LIM_HI : task.C_LIM_HI + 4] = crane.limits[:, 1]
         config[task.C_DT] = crane.control_period
-        config[task.C_N_SUB] = self.rk4_substeps
+        config[task.C_N_SUB] = self.substeps
         config[task.C_MAX_STEPS] = self.max_episode_steps
         config[task.C_MAX_SWAY] = self.max_sway
         config[task.C_W_POSITION] = weights["position"]

@@ -42,7 +42,7 @@ from ..physics.dynamics import (
     observe,
     rhs,
 )
-from ..physics.integrators import FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, rk4_period
+from ..physics.integrators import DP5_SCRATCH_ROWS, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, dp5_period
 from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
 from ..physics.rotation import quat_to_matrix
 from ..physics.wind import N_STREAMS, WIND_PARAMS_SIZE, WIND_STATE_SIZE, height_factor, wind_advance, wind_at, wind_start
@@ -147,8 +147,8 @@ FAILURE_NAMES: dict[int, str | None] = {
 }
 
 # --- scratch -----------------------------------------------------------------------------------
-_K = 0  # RK4 stages, 5 × STATE_SIZE
-_AUX = _K + 5 * STATE_SIZE
+_K = 0  # integrator stages, DP5_SCRATCH_ROWS × STATE_SIZE
+_AUX = _K + DP5_SCRATCH_ROWS * STATE_SIZE
 _QDD = _AUX + AUX_SIZE
 _WIND = _QDD + 4
 _PHYS = _WIND + 3
@@ -173,11 +173,13 @@ def _measure(
     obs: np.ndarray,
     info: np.ndarray,
     scratch: np.ndarray,
+    aux_ready: bool,
 ) -> int:
     """Fill ``obs`` and the measurement part of ``info`` for the current state; return a failure code.
 
     ``qdd`` and ``wind_load`` are the joint accelerations and wind of the period that just ended (their
-    left limits give the tension and the drag at this instant).
+    left limits give the tension and the drag at this instant). ``aux_ready``: the integrator left
+    exactly those in the aux scratch (its last stage is at this state), so they are not recomputed.
     """
     y = state[S_Y : S_Y + STATE_SIZE]
     q = state[S_Q : S_Q + 4]
@@ -186,7 +188,8 @@ def _measure(
     phys = scratch[_PHYS : _PHYS + OBS_SIZE]
     aux = scratch[_AUX : _AUX + AUX_SIZE]
     observe(y, q, qd, model, phys)
-    rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux)
+    if not aux_ready:
+        rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux)
     rot = scratch[_ROT : _ROT + 9].reshape((3, 3))
     quat_to_matrix(y[4:8], rot)
 
@@ -299,7 +302,7 @@ def reset_one(
     for i in range(3):
         state[S_WIND_NOW + i] = w[i]
         wind_load[i] = w[i] * f
-    code = _measure(state, episode, config, qdd, wind_load, obs, info, scratch)
+    code = _measure(state, episode, config, qdd, wind_load, obs, info, scratch, False)
     for i in range(I_R_POSITION, I_REWARD + 1):
         info[i] = 0.0
     info[I_FAILURE] = code
@@ -342,8 +345,8 @@ def step_one(
     f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])
     for i in range(3):
         wind_load[i] = state[S_WIND_NOW + i] * f
-    k = scratch[_K : _K + 5 * STATE_SIZE].reshape((5, STATE_SIZE))
-    code = rk4_period(
+    k = scratch[_K : _K + DP5_SCRATCH_ROWS * STATE_SIZE].reshape((DP5_SCRATCH_ROWS, STATE_SIZE))
+    code = dp5_period(
         y,
         q,
         qd,
@@ -364,7 +367,8 @@ def step_one(
     w = wind_at(wp, ws, (step + 1) * dt)
     for i in range(3):
         state[S_WIND_NOW + i] = w[i]
-    measured = _measure(state, episode, config, qdd, wind_load, obs, info, scratch)
+    # after a failure the integrator may have stopped before its last stage
+    measured = _measure(state, episode, config, qdd, wind_load, obs, info, scratch, code == FAIL_NONE or code == FAIL_SLACK)
     if code == FAIL_NONE:
         code = measured
 

@@ -1,13 +1,15 @@
-"""Two integrators over the one right-hand side :func:`dynamics.rhs`.
+"""Three integrators over the one right-hand side :func:`dynamics.rhs`.
 
+* :func:`dp5_period` — fixed-step Dormand–Prince 5 compiled with numba, the environments' integrator:
+  one step per control period, no Python objects, no allocation. The hot path.
 * :func:`rk4_period` — fixed-step classical RK4 compiled with numba, ``n_sub`` sub-steps aligned to one
   control period (inside which the joint motion is an exact quadratic), no Python objects, no
-  allocation. The hot path of the environments.
+  allocation (``simulate(method="rk4")``).
 * :func:`integrate_accurate` — scipy's adaptive DOP853 with settable tolerances, restarted at every
   change of the joint accelerations or of the wind (where the right-hand side jumps), with terminal
   events for a slack rope and for the sway limit of the coordinates.
 
-Failure codes returned by both: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope tension went negative),
+Failure codes returned by all three: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope tension went negative),
 ``FAIL_NONFINITE`` (the state stopped being finite), ``FAIL_SWAY_LIMIT`` (the rope swung past
 ``dynamics.MAX_MODEL_SWAY``, near the horizontal, where the minimal coordinates are singular).
 """
@@ -42,6 +44,10 @@ __all__ = [
     "plan_joint_trajectory",
     "rk4_period",
     "rollout_rk4",
+    "dp5_period",
+    "rollout_dp5",
+    "rollout_fixed",
+    "DP5_SCRATCH_ROWS",
     "integrate_accurate",
     "AccurateSolution",
     "evaluate_samples",
@@ -155,8 +161,104 @@ def rk4_period(
     return failure
 
 
+# Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, Solving ODEs I, table 5.2), used at fixed steps
+# for its fifth-order solution; its last stage is the derivative at the new state (FSAL)
+_A21 = 1.0 / 5.0
+_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
+_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+_A61, _A62, _A63, _A64, _A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+_C2, _C3, _C4, _C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
+#: Rows of the stage scratch that :func:`dp5_period` needs (seven stages and a trial state).
+DP5_SCRATCH_ROWS = 8
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
-def rollout_rk4(
+def dp5_period(
+    y: np.ndarray,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
+    k: np.ndarray,
+    aux: np.ndarray,
+) -> int:
+    """Advance ``y`` in place over one control period with ``n_sub`` fixed Dormand–Prince 5 steps.
+
+    Six new right-hand sides per step; the seventh, at the new state, is the next step's first
+    (FSAL). One step per 0.1 s period is as accurate as two RK4 sub-steps and costs 7 evaluations
+    instead of 8 plus the one a caller needs at the period's end anyway: on return ``aux`` holds the
+    tension, wind force and area *at the new state* (this period's accelerations and wind), and
+    ``k[6]`` its derivative.
+
+    Args: as :func:`rk4_period`, with ``k`` of shape (``DP5_SCRATCH_ROWS``, ``STATE_SIZE``).
+
+    Returns:
+        a failure code (``FAIL_*``). On failure ``y`` holds the last step's result.
+    """
+    h = dt / n_sub
+    k1, k2, k3, k4, k5, k6, k7, yt = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7]
+    n = y.shape[0]
+    failure = FAIL_NONE
+    rhs(0.0, y, q0, qd0, qdd, wind, model, k1, aux)
+    lam_min = aux[AUX_TENSION]
+    for j in range(n_sub):
+        tau = j * h
+        if j > 0:  # FSAL: the last stage of the previous step
+            for i in range(n):
+                k1[i] = k7[i]
+            lam_min = aux[AUX_TENSION]
+        for i in range(n):
+            yt[i] = y[i] + h * _A21 * k1[i]
+        rhs(tau + _C2 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
+        rhs(tau + _C3 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+        rhs(tau + _C4 * h, yt, q0, qd0, qdd, wind, model, k4, aux)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        rhs(tau + _C5 * h, yt, q0, qd0, qdd, wind, model, k5, aux)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        for i in range(n):
+            yt[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k6, aux)
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        finite = True
+        for i in range(n):
+            y[i] += h * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+            finite = finite and math.isfinite(y[i])
+        if not finite or not math.isfinite(lam_min):
+            return FAIL_NONFINITE
+        norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
+        for i in range(4, 8):
+            y[i] /= norm
+        rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
+        if sway_margin(y, rho) < 0.0:
+            return FAIL_SWAY_LIMIT
+        rhs(tau + h, y, q0, qd0, qdd, wind, model, k7, aux)  # at the new state: FSAL and the caller's
+        lam_min = min(lam_min, aux[AUX_TENSION])
+        if not math.isfinite(lam_min):
+            return FAIL_NONFINITE
+        if lam_min < 0.0 and failure == FAIL_NONE:
+            failure = FAIL_SLACK
+    return failure
+
+
+SCHEME_RK4 = 0
+SCHEME_DP5 = 1
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def rollout_fixed(
     y0: np.ndarray,
     q: np.ndarray,
     qd: np.ndarray,
@@ -165,8 +267,10 @@ def rollout_rk4(
     model: np.ndarray,
     dt: float,
     n_sub: int,
+    scheme: int,
 ) -> tuple[np.ndarray, int, int]:
-    """Integrate a planned joint trajectory period by period with :func:`rk4_period`.
+    """Integrate a planned joint trajectory period by period with :func:`rk4_period`
+    (``scheme`` = ``SCHEME_RK4``) or :func:`dp5_period` (``SCHEME_DP5``).
 
     Args:
         y0: initial state; q, qd, qdd: from :func:`plan_joint_trajectory`; winds: (N, 3) wind per period.
@@ -179,14 +283,31 @@ def rollout_rk4(
     states = np.full((n + 1, STATE_SIZE), np.nan)
     y = y0.copy()
     states[0] = y
-    k = np.empty((5, STATE_SIZE))
+    k = np.empty((DP5_SCRATCH_ROWS, STATE_SIZE))
     aux = np.empty(AUX_SIZE)
     for p in range(n):
-        code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+        if scheme == SCHEME_DP5:
+            code = dp5_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+        else:
+            code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
         if code != FAIL_NONE:
             return states, code, p
         states[p + 1] = y
     return states, FAIL_NONE, n
+
+
+def rollout_rk4(
+    y0: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, winds: np.ndarray, model: np.ndarray, dt: float, n_sub: int
+) -> tuple[np.ndarray, int, int]:
+    """:func:`rollout_fixed` with RK4."""
+    return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_RK4)
+
+
+def rollout_dp5(
+    y0: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, winds: np.ndarray, model: np.ndarray, dt: float, n_sub: int
+) -> tuple[np.ndarray, int, int]:
+    """:func:`rollout_fixed` with Dormand–Prince 5 (the environments' integrator)."""
+    return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_DP5)
 
 
 @dataclass(frozen=True)
