@@ -32,19 +32,19 @@ from ..physics.dynamics import (
     AUX_TENSION,
     OBS_ATTACH,
     OBS_BRYANT,
+    OBS_CABLE,
     OBS_COM,
+    OBS_ROT,
     OBS_SIZE,
     OBS_SWAY,
     OBS_TIP,
     OBS_VEL_C,
     STATE_SIZE,
-    cable_vector,
     observe,
     rhs,
 )
 from ..physics.integrators import DP5_SCRATCH_ROWS, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, dp5_period
 from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
-from ..physics.rotation import quat_to_matrix
 from ..physics.wind import N_STREAMS, WIND_PARAMS_SIZE, WIND_STATE_SIZE, height_factor, wind_advance, wind_at, wind_start
 
 # --- state -------------------------------------------------------------------------------------
@@ -152,8 +152,7 @@ _AUX = _K + DP5_SCRATCH_ROWS * STATE_SIZE
 _QDD = _AUX + AUX_SIZE
 _WIND = _QDD + 4
 _PHYS = _WIND + 3
-_ROT = _PHYS + OBS_SIZE
-SCRATCH_LEN = _ROT + 9
+SCRATCH_LEN = _PHYS + OBS_SIZE
 
 
 @njit(cache=True, error_model="numpy")
@@ -190,8 +189,7 @@ def _measure(
     observe(y, q, qd, model, phys)
     if not aux_ready:
         rhs(0.0, y, q, qd, qdd, wind_load, model, scratch[_K : _K + STATE_SIZE], aux)
-    rot = scratch[_ROT : _ROT + 9].reshape((3, 3))
-    quat_to_matrix(y[4:8], rot)
+    rot = phys[OBS_ROT : OBS_ROT + 9]  # row by row: rot[3 * i + j] = R_ij
 
     step = int(state[S_STEP])
     max_steps = int(config[C_MAX_STEPS])
@@ -223,7 +221,8 @@ def _measure(
         info[I_ANEMOMETER + i] = state[S_WIND_NOW + i] * f_tip
 
     # sway angles in the x-z and y-z planes and their rates
-    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
+    sx, sy, sz = phys[OBS_CABLE], phys[OBS_CABLE + 1], phys[OBS_CABLE + 2]
+    dsx, dsy, dsz = phys[OBS_CABLE + 3], phys[OBS_CABLE + 4], phys[OBS_CABLE + 5]
     dxz = sx * sx + sz * sz
     dyz = sy * sy + sz * sz
     obs[O_SWAY] = math.atan2(sx, -sz)
@@ -241,8 +240,8 @@ def _measure(
     obs[O_POS_ERR + 2] = dz
     for i in range(3):
         obs[O_VEL + i] = phys[OBS_VEL_C + i]
-        obs[O_BODY_Z + i] = rot[i, 2]
-        obs[O_BODY_X + i] = rot[i, 0]
+        obs[O_BODY_Z + i] = rot[3 * i + 2]
+        obs[O_BODY_X + i] = rot[3 * i]
         obs[O_OMEGA + i] = y[8 + i]
     obs[O_TIME_LEFT] = (max_steps - step) / max_steps
     if config[C_OBSERVE_WIND] > 0.5:
@@ -250,14 +249,15 @@ def _measure(
         obs[O_ANEMOMETER + 1] = info[I_ANEMOMETER + 1]
 
     # termination by the task
-    finite = True
+    # x · 0 is NaN exactly when x is NaN or ±inf, so one branch-free sum checks every value
+    poison = 0.0
     for i in range(obs.shape[0]):
-        finite = finite and math.isfinite(obs[i])
+        poison += obs[i] * 0.0
         # keep the observation inside its space (bounds far beyond normal operation)
         obs[i] = min(config[C_OBS_HIGH + i], max(config[C_OBS_LOW + i], obs[i]))
     for i in range(INFO_LEN - 1):
-        finite = finite and math.isfinite(info[i])
-    if not finite:
+        poison += info[i] * 0.0
+    if poison != 0.0:
         return FAIL_NONFINITE
     if info[I_TENSION] < 0.0:
         return FAIL_SLACK
@@ -265,7 +265,7 @@ def _measure(
         return FAIL_SWAY
     # lowest corner of the box: C_z minus the half-extents projected on the vertical
     a, b, c = model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
-    lowest = phys[OBS_COM + 2] - 0.5 * (abs(rot[2, 0]) * a + abs(rot[2, 1]) * b + abs(rot[2, 2]) * c)
+    lowest = phys[OBS_COM + 2] - 0.5 * (abs(rot[6]) * a + abs(rot[7]) * b + abs(rot[8]) * c)
     if lowest <= 0.0:
         return FAIL_GROUND
     return FAIL_NONE
@@ -373,7 +373,9 @@ def step_one(
         code = measured
 
     # reward: position error (m), sway (rad), rope swing rate (rad/s), action change
-    sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
+    phys = scratch[_PHYS : _PHYS + OBS_SIZE]  # _measure left the cable vector and its rate there
+    sx, sy, sz = phys[OBS_CABLE], phys[OBS_CABLE + 1], phys[OBS_CABLE + 2]
+    dsx, dsy, dsz = phys[OBS_CABLE + 3], phys[OBS_CABLE + 4], phys[OBS_CABLE + 5]
     cx = sy * dsz - sz * dsy
     cy = sz * dsx - sx * dsz
     cz = sx * dsy - sy * dsx

@@ -59,7 +59,9 @@ OBS_VEL_P = 9  # velocity of P (m/s)
 OBS_VEL_C = 12  # velocity of C (m/s)
 OBS_BRYANT = 15  # Bryant angles Ψ, ϑ, Φ (rad)
 OBS_SWAY = 18  # angle between the rope and the downward vertical (rad)
-OBS_SIZE = 19
+OBS_CABLE = 19  # cable vector s = P − Ω (m), 3 values, then its rate ṡ (m/s), 3 values
+OBS_ROT = 25  # rotation body → world, row by row (9 values)
+OBS_SIZE = 34
 
 
 #: Largest sway the minimal coordinates are trusted to (rad): (ξ, η) are singular at the horizontal.
@@ -200,9 +202,17 @@ def rhs(
     aux[AUX_AREA] = area
 
 
+# The fixed-step integrators take the RHS inlined at numba-IR level: a call to a function this size
+# is not inlined by LLVM, and the call itself (exploded array arguments, no cross-call optimisation)
+# cost a third of an integrator step. The same Python function, so still one formula.
+rhs_inline = njit(inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz"})(rhs.py_func)
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out: np.ndarray) -> None:
-    """Positions, velocities, Bryant angles and sway of the load for state ``y`` and joints ``(q, qd)``.
+    """Positions, velocities, Bryant angles and sway of the load for state ``y`` and joints ``(q, qd)``,
+    with the cable vector, its rate and the rotation matrix they came from (so callers need not
+    recompute them).
 
     Writes ``OBS_SIZE`` values into ``out`` (layout ``OBS_*``; m, m/s, rad). A torn rope state (|(ξ, η)|
     >= ρ) gives NaN.
@@ -221,6 +231,10 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
         out[OBS_COM + i] = tip[i] + s[i] - u[i]
         out[OBS_VEL_P + i] = tip[3 + i] + ds[i]
         out[OBS_VEL_C + i] = tip[3 + i] + ds[i] - wxu[i]
+        out[OBS_CABLE + i] = s[i]
+        out[OBS_CABLE + 3 + i] = ds[i]
+    for i in range(9):
+        out[OBS_ROT + i] = rot[i]
     out[OBS_BRYANT], out[OBS_BRYANT + 1], out[OBS_BRYANT + 2] = bryant_angles(rot)
     out[OBS_SWAY] = math.acos(min(1.0, max(-1.0, -sz / q[3])))
 

@@ -32,6 +32,7 @@ from .dynamics import (
     mechanical_energy,
     observe,
     rhs,
+    rhs_inline,
     sway_margin,
 )
 
@@ -130,19 +131,19 @@ def rk4_period(
     failure = FAIL_NONE
     for j in range(n_sub):
         tau = j * h
-        rhs(tau, y, q0, qd0, qdd, wind, model, k1, aux)
+        rhs_inline(tau, y, q0, qd0, qdd, wind, model, k1, aux)
         lam_min = aux[AUX_TENSION]
         for i in range(n):
             yt[i] = y[i] + 0.5 * h * k1[i]
-        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
+        rhs_inline(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + 0.5 * h * k2[i]
-        rhs(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
+        rhs_inline(tau + 0.5 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * k3[i]
-        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k4, aux)
+        rhs_inline(tau + h, yt, q0, qd0, qdd, wind, model, k4, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         finite = True
         for i in range(n):
@@ -204,7 +205,7 @@ def dp5_period(
     k1, k2, k3, k4, k5, k6, k7, yt = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7]
     n = y.shape[0]
     failure = FAIL_NONE
-    rhs(0.0, y, q0, qd0, qdd, wind, model, k1, aux)
+    rhs_inline(0.0, y, q0, qd0, qdd, wind, model, k1, aux)
     lam_min = aux[AUX_TENSION]
     for j in range(n_sub):
         tau = j * h
@@ -214,23 +215,23 @@ def dp5_period(
             lam_min = aux[AUX_TENSION]
         for i in range(n):
             yt[i] = y[i] + h * _A21 * k1[i]
-        rhs(tau + _C2 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
+        rhs_inline(tau + _C2 * h, yt, q0, qd0, qdd, wind, model, k2, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
-        rhs(tau + _C3 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
+        rhs_inline(tau + _C3 * h, yt, q0, qd0, qdd, wind, model, k3, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-        rhs(tau + _C4 * h, yt, q0, qd0, qdd, wind, model, k4, aux)
+        rhs_inline(tau + _C4 * h, yt, q0, qd0, qdd, wind, model, k4, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-        rhs(tau + _C5 * h, yt, q0, qd0, qdd, wind, model, k5, aux)
+        rhs_inline(tau + _C5 * h, yt, q0, qd0, qdd, wind, model, k5, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         for i in range(n):
             yt[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-        rhs(tau + h, yt, q0, qd0, qdd, wind, model, k6, aux)
+        rhs_inline(tau + h, yt, q0, qd0, qdd, wind, model, k6, aux)
         lam_min = min(lam_min, aux[AUX_TENSION])
         finite = True
         for i in range(n):
@@ -244,7 +245,7 @@ def dp5_period(
         rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
         if sway_margin(y, rho) < 0.0:
             return FAIL_SWAY_LIMIT
-        rhs(tau + h, y, q0, qd0, qdd, wind, model, k7, aux)  # at the new state: FSAL and the caller's
+        rhs_inline(tau + h, y, q0, qd0, qdd, wind, model, k7, aux)  # at the new state: FSAL and the caller's
         lam_min = min(lam_min, aux[AUX_TENSION])
         if not math.isfinite(lam_min):
             return FAIL_NONFINITE

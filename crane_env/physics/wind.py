@@ -164,9 +164,7 @@ WIND_PARAMS_SIZE = 17
 WS_TURB = 0  # turbulence u, v, w (m/s), 3 values
 WS_GUST_START = 3  # start of the current or next gust (s); inf: none
 WS_GUST_AMP = 4  # its V_g (m/s)
-WS_SPARE = 5  # the unused normal of the last polar pair
-WS_HAS_SPARE = 6
-WIND_STATE_SIZE = 7
+WIND_STATE_SIZE = 5
 
 # the two streams of the generator state (prng): turbulence and gusts apart, so switching gusts off
 # leaves the turbulence of an episode unchanged
@@ -224,14 +222,12 @@ def wind_parameters(params: WindParams, dt: float) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def _normal(ws: np.ndarray, streams: np.ndarray) -> float:
-    if ws[WS_HAS_SPARE] > 0.5:
-        ws[WS_HAS_SPARE] = 0.0
-        return ws[WS_SPARE]
+def _three_normals(streams: np.ndarray) -> tuple[float, float, float]:
+    """Three of the four normals of two polar pairs: a fixed draw per period, and no spare to carry
+    in the state (which measured slower than drawing the fourth)."""
     a, b = normal_pair(streams, STREAM_TURBULENCE)
-    ws[WS_SPARE] = b
-    ws[WS_HAS_SPARE] = 1.0
-    return a
+    c, _ = normal_pair(streams, STREAM_TURBULENCE)
+    return a, b, c
 
 
 @njit(cache=True, error_model="numpy")
@@ -247,9 +243,9 @@ def _next_gust(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray, after: float
 @njit(cache=True, error_model="numpy")
 def wind_start(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray) -> None:
     """Start the process at t = 0: turbulence from its stationary distribution, the first gust."""
-    ws[WS_HAS_SPARE] = 0.0
+    n = _three_normals(streams)
     for j in range(3):
-        ws[WS_TURB + j] = wp[WP_SIGMA + j] * _normal(ws, streams)
+        ws[WS_TURB + j] = wp[WP_SIGMA + j] * n[j]
     _next_gust(wp, ws, streams, 0.0)
 
 
@@ -269,9 +265,10 @@ def wind_at(wp: np.ndarray, ws: np.ndarray, t: float) -> tuple[float, float, flo
 def wind_advance(wp: np.ndarray, ws: np.ndarray, streams: np.ndarray, t_next: float) -> None:
     """Step the process to the next period, which starts at ``t_next`` (s): one exact OU step of each
     turbulence component; a gust that is over is followed by the next (its duration is dead time, so
-    gusts never overlap). Three normals per period whatever the parameters."""
+    gusts never overlap). Two normal pairs per period whatever the parameters."""
+    n = _three_normals(streams)
     for j in range(3):
-        ws[WS_TURB + j] = wp[WP_DECAY + j] * ws[WS_TURB + j] + wp[WP_SCALE + j] * _normal(ws, streams)
+        ws[WS_TURB + j] = wp[WP_DECAY + j] * ws[WS_TURB + j] + wp[WP_SCALE + j] * n[j]
     duration = wp[WP_GUST_DURATION]
     while t_next > ws[WS_GUST_START] + duration:
         _next_gust(wp, ws, streams, ws[WS_GUST_START] + duration)
