@@ -124,3 +124,18 @@ def test_sb3_adapter_trains_on_the_native_batch() -> None:
     model = PPO("MlpPolicy", VecMonitor(venv), n_steps=64, batch_size=64, n_epochs=1, seed=0)
     model.learn(256)
     assert model.num_timesteps >= 256
+
+
+def test_returned_arrays_are_the_callers_to_keep() -> None:
+    """Steps hand out fresh buffers instead of copies: later steps and resets must not change them."""
+    venv = CraneWindVectorEnv(3)
+    obs0, info0 = venv.reset(seed=0)
+    kept = [(obs0, obs0.copy(), info0["load_com"], info0["load_com"].copy())]
+    for _ in range(3):
+        obs, rewards, _, _, info = venv.step(np.full((3, 4), 0.5, np.float32))
+        kept.append((obs, obs.copy(), info["load_com"], info["load_com"].copy()))
+        kept.append((rewards, rewards.copy(), info["reward_terms"]["sway"], info["reward_terms"]["sway"].copy()))
+    venv.reset(seed=1)
+    venv.step(np.zeros((3, 4), np.float32))
+    for a, a_then, b, b_then in kept:
+        assert np.array_equal(a, a_then) and np.array_equal(b, b_then)

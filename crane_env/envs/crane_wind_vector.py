@@ -133,12 +133,20 @@ class CraneWindVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        self._fresh_buffers()
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(s)
             self._reset_one(i, per_env[i])
         self._needs_reset[:] = False
-        return self._obs.copy(), self._batch_info(np.ones(self.num_envs, dtype=bool))
+        return self._obs, self._batch_info(np.ones(self.num_envs, dtype=bool))
+
+    def _fresh_buffers(self) -> None:
+        """New output arrays for the kernel to fill: what a step returns is then the user's to keep,
+        with no copies (every entry is rewritten by each step and each reset)."""
+        self._obs = np.empty_like(self._obs)
+        self._infos = np.empty_like(self._infos)
+        self._rewards = np.empty_like(self._rewards)
 
     # --- steps ---------------------------------------------------------------------------------
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -151,6 +159,7 @@ class CraneWindVectorEnv(VectorEnv):
             raise RuntimeError("call reset() first")
         self._actions[:] = actions
         resetting = self._needs_reset.copy()
+        self._fresh_buffers()
         self._step_batch(
             self._states,
             self._episodes_arr,
@@ -165,7 +174,7 @@ class CraneWindVectorEnv(VectorEnv):
         )
         terminated = self._codes != 0
         truncated = ~terminated & (self._states[:, task.S_STEP] >= self.options.max_episode_steps)
-        rewards = self._rewards.copy()
+        rewards = self._rewards
         done = terminated | truncated
         if self.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP:
             # sub-environments that ended last step start afresh now; their action is ignored
@@ -176,9 +185,10 @@ class CraneWindVectorEnv(VectorEnv):
             truncated[resetting] = False
             self._needs_reset = done & ~resetting
             infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
-            return self._obs.copy(), rewards, terminated, truncated, infos
-        # SAME_STEP: report the final observation and info, then reset at once
-        infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
+            return self._obs, rewards, terminated, truncated, infos
+        # SAME_STEP: report the final observation and info, then reset at once (the resets rewrite
+        # rows of the buffers, so the infos reported are a copy)
+        infos = self._batch_info(np.ones(self.num_envs, dtype=bool), copy=True)
         if done.any():
             final_obs = np.empty(self.num_envs, dtype=object)
             final_info = np.empty(self.num_envs, dtype=object)
@@ -188,10 +198,10 @@ class CraneWindVectorEnv(VectorEnv):
                 self._reset_one(i, None)
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
-        return self._obs.copy(), rewards, terminated, truncated, infos
+        return self._obs, rewards, terminated, truncated, infos
 
-    def _batch_info(self, mask: np.ndarray) -> dict[str, Any]:
-        b = self._infos.copy()
+    def _batch_info(self, mask: np.ndarray, copy: bool = False) -> dict[str, Any]:
+        b = self._infos.copy() if copy else self._infos
         failure = _FAILURE_TABLE[b[:, task.I_FAILURE].astype(np.int64)]
         info: dict[str, Any] = {
             "time": b[:, task.I_TIME],

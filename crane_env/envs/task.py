@@ -225,8 +225,9 @@ def _measure(
     dsx, dsy, dsz = phys[OBS_CABLE + 3], phys[OBS_CABLE + 4], phys[OBS_CABLE + 5]
     dxz = sx * sx + sz * sz
     dyz = sy * sy + sz * sz
-    obs[O_SWAY] = math.atan2(sx, -sz)
-    obs[O_SWAY + 1] = math.atan2(sy, -sz)
+    # atan rather than atan2 (half the cost): the rope hangs below the tip, −s_z > 0 by construction
+    obs[O_SWAY] = math.atan(sx / -sz)
+    obs[O_SWAY + 1] = math.atan(sy / -sz)
     obs[O_SWAY_RATE] = (-dsx * sz + sx * dsz) / dxz
     obs[O_SWAY_RATE + 1] = (-dsy * sz + sy * dsz) / dyz
     for i in range(4):
@@ -252,10 +253,17 @@ def _measure(
     # x · 0 is NaN exactly when x is NaN or ±inf, so one branch-free sum checks every value
     poison = 0.0
     for i in range(obs.shape[0]):
-        poison += obs[i] * 0.0
-        # keep the observation inside its space (bounds far beyond normal operation)
-        obs[i] = min(config[C_OBS_HIGH + i], max(config[C_OBS_LOW + i], obs[i]))
-    for i in range(INFO_LEN - 1):
+        x = obs[i]
+        poison += x * 0.0
+        # keep the observation inside its space (bounds far beyond normal operation); plain compares
+        # cost a tenth of min/max, which also handle NaN (left alone here: it ends the episode)
+        if x > config[C_OBS_HIGH + i]:
+            obs[i] = config[C_OBS_HIGH + i]
+        elif x < config[C_OBS_LOW + i]:
+            obs[i] = config[C_OBS_LOW + i]
+    for i in range(I_R_POSITION):  # the measurements (the reward terms come later)
+        poison += info[i] * 0.0
+    for i in range(I_ANEMOMETER, I_ANEMOMETER + 3):
         poison += info[i] * 0.0
     if poison != 0.0:
         return FAIL_NONFINITE
