@@ -94,21 +94,27 @@ class CraneWindVectorEnv(VectorEnv):
         self._step_batch = task.step_batch_parallel if n >= PARALLEL_THRESHOLD else task.step_batch
 
     # --- resets --------------------------------------------------------------------------------
-    def _reset_one(self, i: int, options: dict[str, Any] | None) -> None:
-        rng = self._rngs[i]
-        if rng is None:
-            rng, _ = seeding.np_random(None)
-            self._rngs[i] = rng
-        ep = draw_episode(rng, self.options.with_reset_options(options))
-        self._episodes[i] = ep
-        self._states[i] = ep.state
-        self._episodes_arr[i] = ep.episode
-        self._streams[i] = ep.streams
-        code = task.reset_one(
-            self._states[i], self._episodes_arr[i], self._streams[i], self._config, self._obs[i], self._infos[i], self._scratch[i]
+    def _reset_many(self, indices: np.ndarray, options: Sequence[dict[str, Any] | None] | None = None) -> None:
+        """Draw new episodes for the sub-environments ``indices`` (each from its own generator) and
+        start them with one kernel call."""
+        for j, i in enumerate(indices):
+            rng = self._rngs[i]
+            if rng is None:
+                rng, _ = seeding.np_random(None)
+                self._rngs[i] = rng
+            ep = draw_episode(rng, self.options.with_reset_options(None if options is None else options[j]))
+            self._episodes[i] = ep
+            self._states[i] = ep.state
+            self._episodes_arr[i] = ep.episode
+            self._streams[i] = ep.streams
+        codes = np.zeros(len(indices), dtype=np.int64)
+        task.reset_batch(
+            np.asarray(indices, dtype=np.int64), self._states, self._episodes_arr, self._streams, self._config,
+            self._obs, self._infos, self._scratch, codes,
         )
-        if code != 0:
-            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
+        if np.any(codes != 0):
+            bad = int(codes[np.flatnonzero(codes)[0]])
+            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(bad)}")
 
     def reset(
         self,
@@ -137,7 +143,7 @@ class CraneWindVectorEnv(VectorEnv):
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(s)
-            self._reset_one(i, per_env[i])
+        self._reset_many(np.arange(self.num_envs), per_env)
         self._needs_reset[:] = False
         return self._obs, self._batch_info(np.ones(self.num_envs, dtype=bool))
 
@@ -178,8 +184,8 @@ class CraneWindVectorEnv(VectorEnv):
         done = terminated | truncated
         if self.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP:
             # sub-environments that ended last step start afresh now; their action is ignored
-            for i in np.flatnonzero(resetting):
-                self._reset_one(i, None)
+            if resetting.any():
+                self._reset_many(np.flatnonzero(resetting))
             rewards[resetting] = 0.0
             terminated[resetting] = False
             truncated[resetting] = False
@@ -195,7 +201,7 @@ class CraneWindVectorEnv(VectorEnv):
             for i in np.flatnonzero(done):
                 final_obs[i] = self._obs[i].copy()
                 final_info[i] = {k: (v[i] if not isinstance(v, dict) else {kk: vv[i] for kk, vv in v.items()}) for k, v in infos.items() if not k.startswith("_")}
-                self._reset_one(i, None)
+            self._reset_many(np.flatnonzero(done))
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
         return self._obs, rewards, terminated, truncated, infos
@@ -258,6 +264,6 @@ class CraneWindVectorEnv(VectorEnv):
         )
 
     def close_extras(self, **kwargs: Any) -> None:
-        for r in self._renderers:
+        for r in getattr(self, "_renderers", []):  # also when __init__ raised before setting it
             r.close()
         self._renderers = []

@@ -341,10 +341,11 @@ def _fixed_part(options: EnvOptions, load: LoadParams) -> tuple[np.ndarray, np.n
 
 
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
-    """Draw one episode from ``rng`` in a fixed order: load, scenario poses, wind speed and direction,
-    then the seeds of the wind's streams (the wind itself is drawn period by period in the kernel)."""
+    """Draw one episode from ``rng`` in a fixed order: seven uniforms (load, wind speed and direction),
+    the scenario poses, then the seeds of the wind's streams (the wind itself is drawn period by
+    period in the kernel)."""
     crane = options.crane
-    u = rng.random(5)  # always drawn, so the draws after it line up whatever the options
+    u = rng.random(7)  # always all drawn, so the draws after them line up whatever the options
     load = options.load
     if options.randomize_load:
         values = {k: lo + (hi - lo) * x for (k, (lo, hi)), x in zip(LOAD_RANGES.items(), u)}
@@ -361,9 +362,8 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
         target_pose = _random_pose(rng, crane, load)
         target = _hanging_com(target_pose, crane, load)
     lo, hi = options.wind_speed
-    speed = lo + (hi - lo) * rng.random()
-    direction_draw = 2 * math.pi * rng.random()
-    direction = direction_draw if options.wind_direction is None else options.wind_direction
+    speed = lo + (hi - lo) * u[5]
+    direction = 2 * math.pi * u[6] if options.wind_direction is None else options.wind_direction
     streams = seed_streams(rng, N_STREAMS)
     w = options.wind
     wind = pack_wind(

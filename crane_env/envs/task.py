@@ -318,6 +318,24 @@ def reset_one(
 
 
 @njit(cache=True, error_model="numpy")
+def reset_batch(
+    indices: np.ndarray,
+    states: np.ndarray,
+    episodes: np.ndarray,
+    streams: np.ndarray,
+    config: np.ndarray,
+    obs: np.ndarray,
+    infos: np.ndarray,
+    scratch: np.ndarray,
+    codes: np.ndarray,
+) -> None:
+    """:func:`reset_one` for the environments ``indices`` of a batch (one call for all of them)."""
+    for j in range(indices.shape[0]):
+        i = indices[j]
+        codes[j] = reset_one(states[i], episodes[i], streams[i], config, obs[i], infos[i], scratch[i])
+
+
+@njit(cache=True, error_model="numpy")
 def step_one(
     state: np.ndarray,
     episode: np.ndarray,
@@ -479,6 +497,7 @@ __all__ = [
     "FAILURE_NAMES",
     "BAD_ACTION",
     "reset_one",
+    "reset_batch",
     "step_one",
     "step_batch",
     "step_batch_parallel",
