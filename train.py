@@ -40,6 +40,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", type=Path, default=None, help="run folder (default: runs/<algo>_seed<seed>)")
     p.add_argument("--config", type=Path, default=None, help="YAML hyperparameters (default: agents/hyperparams/<algo>.yml)")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
+    p.add_argument(
+        "--override", type=json.loads, default=None, metavar="JSON",
+        help='update the YAML block, e.g. \'{"learning_rate": 1e-4, "env_kwargs": {"wind_speed": [0, 10]}}\' '
+        "(env_kwargs and eval_env_kwargs are merged key by key)",
+    )
     p.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=10)
     p.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
@@ -60,6 +65,21 @@ def load_hyperparams(path: Path) -> dict[str, Any]:
     if not isinstance(blocks, dict) or ENV_ID not in blocks:
         raise ValueError(f"config: {path} has no {ENV_ID!r} block")
     return dict(blocks[ENV_ID])
+
+
+def apply_override(hp: dict[str, Any], override: dict[str, Any] | None) -> dict[str, Any]:
+    """The YAML block updated by ``--override`` (plain JSON data); the env keyword dicts are merged."""
+    if override is None:
+        return hp
+    if not isinstance(override, dict):
+        raise ValueError(f"override: expected a JSON object, got {override!r}")
+    out = dict(hp)
+    for key, value in override.items():
+        if key in ("env_kwargs", "eval_env_kwargs") and isinstance(value, dict):
+            out[key] = {**dict(out.get(key) or {}), **value}
+        else:
+            out[key] = value
+    return out
 
 
 def resolve_schedules(algo_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -123,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # --- hyperparameters -------------------------------------------------------------------------
     config_path = args.config or HYPERPARAMS / f"{args.algo}.yml"
-    hp = load_hyperparams(config_path)
+    hp = apply_override(load_hyperparams(config_path), args.override)
     n_envs = args.n_envs or int(hp.get("n_envs", 8))
     total = args.timesteps or int(hp.get("n_timesteps", 100_000))
     algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})

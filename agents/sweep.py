@@ -1,0 +1,382 @@
+"""Multi-seed training and benchmark sweeps on Ray Tune.
+
+    python -m agents.sweep --config sweeps/smoke.yml --out DIR [--address auto] [--resume]
+
+A sweep file (YAML, plain data) names a grid or a random search over trial parameters. Every trial runs
+``train.py``'s own ``main`` (the same code path, loaded from the repository, no copy) into its trial
+folder, then the benchmark (:mod:`agents.benchmark`) on the model train.py kept, in the trial's wind
+level and load setting. When all trials are done, the sweep writes
+
+* ``DIR/results.csv``: one row per trial: its parameters, status, best checkpoint, benchmark metrics;
+* ``DIR/summary.md``: the metrics by algorithm, wind level and load, mean ± std over the seeds;
+* ``DIR/sweep.png``: each metric by algorithm and wind level, every seed a dot, the mean a bar;
+
+next to Ray Tune's own experiment folder ``DIR/<name>/`` (trial folders, logs, state). ``--resume``
+restores that experiment and runs only the trials that have not finished. Local by default
+(``ray.init()`` on this machine); ``--address auto`` joins a running cluster, whose nodes need this
+package installed (``pip install -e ".[ray]"``) and a shared ``DIR`` (see the README).
+
+Sweep file keys::
+
+    name: smoke                      # experiment name (folder DIR/<name>)
+    search: grid                     # grid (every combination) or random
+    num_samples: 1                   # grid: repeats of the grid; random: number of trials
+    max_concurrent: 2                # trials at once (default: as many as the CPUs allow)
+    cpus_per_trial: 1
+    parameters:                      # grid: lists of values; random: lists (choice) or {uniform|loguniform|randint: [lo, hi]}
+      algo: [ppo, sac]               # train.py --algo
+      seed: [0, 1, 2]                # train.py --seed
+      wind_speed: [[0, 10], [0, 20]] # the trial's wind level (m/s range): training and benchmark
+      randomize_load: [false, true]  # the trial's load setting: training and benchmark
+      learning_rate: [3.0e-4]        # any other key: a hyperparameter override (train.py --override)
+    train:                           # train.py options for every trial
+      timesteps: 300000
+      n_envs: 16
+      config: {ppo: agents/hyperparams/ppo_residual.yml, sac: agents/hyperparams/sac_residual.yml}
+      overrides: {sac: {learning_starts: 1000}}   # per-algorithm hyperparameter overrides
+    benchmark: {episodes: 20, seed: 0}           # stochastic wind at the trial's level
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib.util
+import json
+import math
+import statistics
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV_KEYS = ("wind_speed", "randomize_load")  # trial parameters that set the environment
+SCRIPT_PARAMS = ("algo", "seed")  # trial parameters that are train.py options
+TRAIN_OPTIONS = ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq")
+METRICS = ("success_rate", "median_settle_time", "median_residual_amplitude", "median_final_error", "median_max_sway")
+METRIC_LABELS = {
+    "success_rate": "success rate",
+    "median_settle_time": "median settle time (s)",
+    "median_residual_amplitude": "median residual oscillation (m)",
+    "median_final_error": "median final error (m)",
+    "median_max_sway": "median max sway (deg)",
+}
+SEARCHES = ("grid", "random")
+DISTRIBUTIONS = ("uniform", "loguniform", "randint")
+
+__all__ = ["load_sweep", "param_space", "run_trial", "trial_metrics", "gather", "main"]
+
+
+# --- the sweep file ------------------------------------------------------------------------------
+def load_sweep(path: Path) -> dict[str, Any]:
+    """Read and check a sweep file (ValueError naming the key); relative paths are resolved against the
+    repository root, so trials find them whatever their working directory."""
+    with open(path) as f:
+        spec = yaml.safe_load(f)
+    if not isinstance(spec, dict):
+        raise ValueError(f"sweep: {path} is not a mapping")
+    unknown = set(spec) - {"name", "search", "num_samples", "max_concurrent", "cpus_per_trial", "parameters", "train", "benchmark"}
+    if unknown:
+        raise ValueError(f"sweep: unknown keys {sorted(unknown)}")
+    spec.setdefault("name", Path(path).stem)
+    spec.setdefault("search", "grid")
+    spec.setdefault("num_samples", 1)
+    spec.setdefault("cpus_per_trial", 1)
+    spec.setdefault("train", {})
+    spec.setdefault("benchmark", {})
+    if spec["search"] not in SEARCHES:
+        raise ValueError(f"search: expected one of {SEARCHES}, got {spec['search']!r}")
+    for key in ("num_samples", "cpus_per_trial"):
+        if not (isinstance(spec[key], int) and spec[key] >= 1):
+            raise ValueError(f"{key}: expected an integer >= 1, got {spec[key]!r}")
+    params = spec.get("parameters")
+    if not isinstance(params, dict) or "algo" not in params:
+        raise ValueError("parameters: expected a mapping with at least 'algo'")
+    for name, values in params.items():
+        if isinstance(values, dict):
+            if spec["search"] != "random" or len(values) != 1 or next(iter(values)) not in DISTRIBUTIONS:
+                raise ValueError(f"parameters: {name}: a distribution needs search: random and one of {DISTRIBUTIONS}")
+        elif not (isinstance(values, list) and values):
+            raise ValueError(f"parameters: {name}: expected a non-empty list of values")
+    for algo in params["algo"] if isinstance(params["algo"], list) else []:
+        if algo not in ("ppo", "sac"):
+            raise ValueError(f"parameters: algo: expected ppo or sac, got {algo!r}")
+    train = spec["train"]
+    unknown = set(train) - set(TRAIN_OPTIONS) - {"config", "overrides"}
+    if unknown:
+        raise ValueError(f"train: unknown keys {sorted(unknown)}; allowed are {sorted(TRAIN_OPTIONS + ('config', 'overrides'))}")
+    configs = train.get("config") or {}
+    if not isinstance(configs, dict):
+        raise ValueError("train: config: expected a mapping algo -> YAML file")
+    train["config"] = {a: str((ROOT / c).resolve()) for a, c in configs.items()}
+    for a, c in train["config"].items():
+        if not Path(c).exists():
+            raise ValueError(f"train: config: {a}: {c} does not exist")
+    bench = spec["benchmark"]
+    unknown = set(bench) - {"episodes", "seed"}
+    if unknown:
+        raise ValueError(f"benchmark: unknown keys {sorted(unknown)}")
+    return spec
+
+
+def param_space(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """Ray Tune's search space for the sweep's parameters, plus the fixed part every trial reads."""
+    from ray import tune
+
+    space: dict[str, Any] = {}
+    for name, values in spec["parameters"].items():
+        if isinstance(values, dict):
+            (kind, (lo, hi)), = values.items()
+            space[name] = getattr(tune, kind)(lo, hi)
+        elif spec["search"] == "grid":
+            space[name] = tune.grid_search(values)
+        else:
+            space[name] = tune.choice(values)
+    space["_train"] = dict(spec["train"])
+    space["_benchmark"] = dict(spec["benchmark"])
+    return space
+
+
+# --- one trial -------------------------------------------------------------------------------------
+def _train_module() -> Any:
+    """train.py itself, loaded from the repository (it is a script, not part of the package)."""
+    spec = importlib.util.spec_from_file_location("crane_wind_train", ROOT / "train.py")
+    if spec is None or spec.loader is None:
+        raise RuntimeError(f"cannot load {ROOT / 'train.py'}")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def train_argv(params: Mapping[str, Any], out: Path) -> list[str]:
+    """The train.py command line of a trial (its parameters, the sweep's train options)."""
+    fixed = params.get("_train", {})
+    algo = params["algo"]
+    argv = ["--algo", algo, "--seed", str(int(params.get("seed", 0))), "--out", str(out), "--no-progress"]
+    for key in TRAIN_OPTIONS:
+        if key in fixed:
+            argv += [f"--{key.replace('_', '-')}", str(int(fixed[key]))]
+    if algo in fixed.get("config", {}):
+        argv += ["--config", fixed["config"][algo]]
+    override: dict[str, Any] = dict((fixed.get("overrides") or {}).get(algo, {}))
+    env = {k: params[k] for k in ENV_KEYS if k in params}
+    if env:
+        override["env_kwargs"] = env
+        override["eval_env_kwargs"] = env
+    for key, value in params.items():
+        if key not in ENV_KEYS + SCRIPT_PARAMS and not key.startswith("_"):
+            override[key] = value
+    if override:
+        argv += ["--override", json.dumps(override)]
+    return argv
+
+
+def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None) -> dict[str, float]:
+    """Benchmark the model a train.py run kept, in stochastic wind at the trial's level and with its
+    load setting; the per-episode results go to ``out`` if given."""
+    from . import load_agent
+    from .benchmark import CONDITIONS, Condition, evaluate, summarise, write_outputs
+
+    bench = params.get("_benchmark", {})
+    base = CONDITIONS["stochastic"]
+    level = params.get("wind_speed", base.options["wind_speed"])
+    lo, hi = (level, level) if isinstance(level, (int, float)) else level
+    condition = Condition(
+        name="stochastic",
+        group="stochastic",
+        label=f"stochastic: {lo:g}-{hi:g} m/s, random direction, turbulence 0.14, gusts",
+        options={**base.options, "wind_speed": (float(lo), float(hi))},
+        stochastic=True,
+    )
+    env_kwargs = {"randomize_load": bool(params["randomize_load"])} if "randomize_load" in params else {}
+    results = evaluate(
+        {"trial": load_agent(run)}, [condition], int(bench.get("episodes", 20)), int(bench.get("seed", 0)),
+        env_kwargs=env_kwargs, progress=False,
+    )
+    summary = summarise(results)
+    if out is not None:
+        write_outputs(results, summary, out)
+    entry = summary["table"]["stochastic"]["trial"]
+    return {
+        "success_rate": entry["success_rate"],
+        "settled": entry["settled"],
+        "episodes": entry["episodes"],
+        "median_settle_time": entry["settle_time"]["median"],
+        "median_residual_amplitude": entry["residual_amplitude"]["median"],
+        "median_final_error": entry["final_error"]["median"],
+        "median_max_sway": entry["max_sway"]["median"],
+    }
+
+
+def run_trial(params: dict[str, Any]) -> None:
+    """Ray Tune's function trainable: train.py into the trial folder, then the benchmark; reports once."""
+    from ray import tune
+
+    trial_dir = Path(tune.get_context().get_trial_dir())
+    run = trial_dir / "run"
+    start = time.time()
+    code = _train_module().main(train_argv(params, run))
+    if code != 0:
+        raise RuntimeError(f"train.py exited with {code}")
+    metrics = trial_metrics(run, params, trial_dir / "benchmark")
+    metrics["train_and_benchmark_s"] = time.time() - start
+    tune.report(metrics)
+
+
+# --- gathering -------------------------------------------------------------------------------------
+def _param_text(value: Any) -> str:
+    if isinstance(value, (list, tuple)):
+        return "-".join(f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in value)
+    return str(value)
+
+
+def gather(grid: Any, parameters: Sequence[str]) -> list[dict[str, Any]]:
+    """One row per trial of a Ray Tune ResultGrid: parameters, status, best checkpoint, metrics."""
+    rows = []
+    for result in grid:
+        config = result.config or {}
+        path = Path(result.path) if result.path else None
+        metrics = result.metrics or {}
+        row: dict[str, Any] = {"trial": path.name if path else ""}
+        for p in parameters:
+            row[p] = _param_text(config.get(p, ""))
+        row["status"] = "error" if result.error else ("done" if "success_rate" in metrics else "incomplete")
+        best = path / "run" / "best_model.zip" if path else None
+        row["best_checkpoint"] = str(best) if best is not None and best.exists() else ""
+        for m in METRICS + ("settled", "episodes", "train_and_benchmark_s"):
+            row[m] = metrics.get(m, "")
+        rows.append(row)
+    return sorted(rows, key=lambda r: tuple(str(r[p]) for p in parameters))
+
+
+def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _groups(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, str], list[Mapping[str, Any]]]:
+    out: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for r in rows:
+        if r["status"] != "done":
+            continue
+        out.setdefault((str(r["algo"]), str(r.get("wind_speed", "")), str(r.get("randomize_load", ""))), []).append(r)
+    return out
+
+
+def _mean_std(values: Sequence[float]) -> str:
+    finite = [float(v) for v in values if v != "" and math.isfinite(float(v))]
+    if not finite:
+        return "n/a"
+    if len(finite) == 1:
+        return f"{finite[0]:.3g}"
+    return f"{statistics.mean(finite):.3g} ± {statistics.stdev(finite):.2g}"
+
+
+def summary_markdown(rows: Sequence[Mapping[str, Any]], spec: Mapping[str, Any]) -> str:
+    """The metrics by algorithm, wind level and load setting, mean ± std over the seeds."""
+    done = sum(r["status"] == "done" for r in rows)
+    lines = [
+        f"# Sweep `{spec['name']}`",
+        "",
+        f"{done} of {len(rows)} trials done. Each trial: train.py, then the benchmark in stochastic wind at the "
+        f"trial's level ({spec['benchmark'].get('episodes', 20)} episodes from seed {spec['benchmark'].get('seed', 0)}); "
+        "mean ± std over the seeds (a settle time is the median over the settled episodes).",
+        "",
+        "| algo | wind level (m/s) | randomize_load | seeds | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |",
+        "| --- | --- | --- | ---: | " + " | ".join("---:" for _ in METRICS) + " |",
+    ]
+    for (algo, wind, load), group in sorted(_groups(rows).items()):
+        cells = [_mean_std([r[m] for r in group]) for m in METRICS]
+        lines.append(f"| {algo} | {wind or 'default'} | {load or 'default'} | {len(group)} | " + " | ".join(cells) + " |")
+    failed = [r["trial"] for r in rows if r["status"] != "done"]
+    if failed:
+        lines += ["", f"Not done: {', '.join(failed)}."]
+    return "\n".join(lines) + "\n"
+
+
+def plot(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
+    """Each metric by algorithm and wind level: a bar at the mean over seeds, a dot per seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = _groups(rows)
+    winds = sorted({w for _, w, _ in groups})
+    series = sorted({(a, load) for a, _, load in groups})
+    fig, axes = plt.subplots(1, len(METRICS), figsize=(4.2 * len(METRICS), 3.6), squeeze=False)
+    width = 0.8 / max(1, len(series))
+    for ax, metric in zip(axes[0], METRICS):
+        for s, (algo, load) in enumerate(series):
+            label = algo if load in ("", "default") or len(series) == len({a for a, _ in series}) else f"{algo}, load {load}"
+            for w, wind in enumerate(winds):
+                vals = [float(r[metric]) for r in groups.get((algo, wind, load), []) if r[metric] != "" and math.isfinite(float(r[metric]))]
+                x = w + (s - (len(series) - 1) / 2) * width
+                if vals:
+                    ax.bar(x, statistics.mean(vals), width * 0.9, color=f"C{s}", alpha=0.35, label=label if w == 0 else None)
+                    ax.plot([x] * len(vals), vals, "o", color=f"C{s}", ms=4)
+        ax.set_xticks(range(len(winds)), [w or "default" for w in winds])
+        ax.set_xlabel("wind level (m/s)")
+        ax.set_title(METRIC_LABELS[metric], fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- the command ------------------------------------------------------------------------------------
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config", type=Path, required=True, help="sweep file (e.g. sweeps/smoke.yml)")
+    parser.add_argument("--out", type=Path, required=True, help="sweep folder (results.csv, summary.md, sweep.png, Tune's state)")
+    parser.add_argument("--address", default=None, help="Ray cluster address ('auto': the running cluster); default: a local Ray")
+    parser.add_argument("--resume", action="store_true", help="restore the experiment in --out and run the unfinished trials only")
+    args = parser.parse_args(argv)
+    try:
+        spec = load_sweep(args.config)
+    except (OSError, ValueError) as err:
+        parser.error(str(err))
+
+    import ray
+    from ray import tune
+
+    out = args.out.resolve()
+    experiment = out / spec["name"]
+    if experiment.exists() and not args.resume:
+        parser.error(f"{experiment} exists: pass --resume to continue it, or another --out")
+    ray.init(address=args.address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+    trainable = tune.with_resources(run_trial, {"cpu": spec["cpus_per_trial"]})
+    if args.resume and tune.Tuner.can_restore(str(experiment)):
+        print(f"sweep: resuming {experiment} (finished trials are kept)")
+        tuner = tune.Tuner.restore(str(experiment), trainable, resume_unfinished=True, resume_errored=True)
+    else:
+        if args.resume:
+            print(f"sweep: nothing to resume in {experiment}; starting it", file=sys.stderr)
+        tuner = tune.Tuner(
+            trainable,
+            param_space=param_space(spec),
+            tune_config=tune.TuneConfig(num_samples=spec["num_samples"], max_concurrent_trials=spec.get("max_concurrent")),
+            run_config=tune.RunConfig(name=spec["name"], storage_path=str(out), verbose=1),
+        )
+    grid = tuner.fit()
+
+    rows = gather(grid, list(spec["parameters"]))
+    write_csv(rows, out / "results.csv")
+    (out / "summary.md").write_text(summary_markdown(rows, spec))
+    if any(r["status"] == "done" for r in rows):
+        plot(rows, out / "sweep.png")
+    print((out / "summary.md").read_text())
+    print(f"sweep: wrote {out / 'results.csv'}, {out / 'summary.md'}, {out / 'sweep.png'}")
+    ray.shutdown()
+    return 0 if all(r["status"] == "done" for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,106 @@
+"""agents.sweep: the sweep file, the trial's train.py command line, and the smoke sweep on Ray Tune
+interrupted after its first trial and resumed without redoing it."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from agents.sweep import ROOT, load_sweep, train_argv
+
+SMOKE = ROOT / "sweeps" / "smoke.yml"
+
+
+def _write(tmp_path: Path, spec: dict) -> Path:
+    path = tmp_path / "sweep.yml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"search": "bayes"}, "search"),
+        ({"parameters": {"seed": [0]}}, "parameters"),
+        ({"parameters": {"algo": ["a2c"]}}, "algo"),
+        ({"parameters": {"algo": ["ppo"], "seed": []}}, "seed"),
+        ({"parameters": {"algo": ["ppo"], "learning_rate": {"uniform": [1e-4, 1e-3]}}}, "learning_rate"),
+        ({"train": {"steps": 10}}, "train"),
+        ({"train": {"config": {"ppo": "agents/hyperparams/nope.yml"}}}, "config"),
+        ({"benchmark": {"episodes": 1, "conditions": "steady"}}, "benchmark"),
+        ({"num_samples": 0}, "num_samples"),
+        ({"colour": "red"}, "colour"),
+    ],
+)
+def test_bad_sweep_files_raise_naming_the_key(tmp_path: Path, change: dict, field: str) -> None:
+    spec = yaml.safe_load(SMOKE.read_text())
+    spec.update(change)
+    with pytest.raises(ValueError, match=field):
+        load_sweep(_write(tmp_path, spec))
+
+
+def test_trial_parameters_become_train_py_options() -> None:
+    spec = load_sweep(SMOKE)
+    params = {"algo": "sac", "seed": 3, "wind_speed": [0.0, 10.0], "randomize_load": True, "gamma": 0.99,
+              "_train": spec["train"], "_benchmark": spec["benchmark"]}
+    argv = train_argv(params, Path("/tmp/run"))
+    assert "--no-progress" in argv
+    argv.remove("--no-progress")
+    opts = dict(zip(argv[::2], argv[1::2]))
+    assert opts["--algo"] == "sac" and opts["--seed"] == "3" and opts["--timesteps"] == "512"
+    assert opts["--config"] == str(ROOT / "agents/hyperparams/sac.yml")  # resolved against the repo
+    override = json.loads(opts["--override"])
+    assert override["env_kwargs"] == override["eval_env_kwargs"] == {"wind_speed": [0.0, 10.0], "randomize_load": True}
+    assert override["gamma"] == 0.99 and override["learning_starts"] == 100  # a parameter and the per-algo override
+
+
+def _sweep(out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "agents.sweep", "--config", str(SMOKE), "--out", str(out), *extra],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "RAY_DEDUP_LOGS": "0"},
+    )
+
+
+def _finished_trials(experiment: Path) -> list[Path]:
+    return [p.parent for p in experiment.glob("run_trial_*/result.json") if p.stat().st_size > 0]
+
+
+def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    experiment = out / "smoke"
+    proc = _sweep(out)
+    deadline = time.time() + 240
+    while not _finished_trials(experiment) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.5)
+    first = _finished_trials(experiment)
+    assert len(first) == 1, proc.communicate()[0][-3000:] if proc.poll() is not None else "no trial finished"
+    proc.send_signal(signal.SIGINT)  # Tune stops gracefully and saves its state
+    log, _ = proc.communicate(timeout=120)
+    assert proc.returncode != 0, log[-3000:]  # the sweep is not complete
+    stamp = (first[0] / "run" / "run.json").stat().st_mtime_ns
+
+    # without --resume an existing experiment is refused
+    refused = _sweep(out)
+    assert refused.wait(timeout=60) == 2 and "--resume" in refused.communicate()[0]
+
+    resumed = _sweep(out, "--resume")
+    log, _ = resumed.communicate(timeout=240)
+    assert resumed.returncode == 0, log[-3000:]
+    assert (first[0] / "run" / "run.json").stat().st_mtime_ns == stamp  # the finished trial was not redone
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    assert sorted(r["algo"] for r in rows) == ["ppo", "sac"] and all(r["status"] == "done" for r in rows)
+    for r in rows:
+        assert Path(r["best_checkpoint"]).exists() and 0.0 <= float(r["success_rate"]) <= 1.0
+        assert float(r["median_final_error"]) > 0 and r["wind_speed"] == "0-20"
+    assert "| ppo | 0-20 |" in (out / "summary.md").read_text()
+    assert (out / "sweep.png").stat().st_size > 10_000
