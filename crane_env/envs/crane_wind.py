@@ -148,6 +148,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     ``scenario="random"``: start and target poses uniform in φ ∈ [−π, π), r ∈ [8, 20] m,
     θ ∈ [15°, 75°], ρ ∈ [2, 15] m, with the box at least 0.5 m clear of the ground.
 
+    All randomness comes from ``np_random``: a reset draws the load (with ``randomize_load``), the
+    poses, the mean wind and two 64-bit seeds, of the turbulence and of the gust streams that the
+    compiled step advances every period (:mod:`crane_env.physics.wind`). The same seed gives bitwise
+    the same wind whatever the actions, and the same trajectory for the same actions.
+
     ## Episode End
 
     Terminated on failure, named in ``info["failure"]``: ``"sway"`` (sway above 30°), ``"ground"``
