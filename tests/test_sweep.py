@@ -104,3 +104,21 @@ def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
         assert float(r["median_final_error"]) > 0 and r["wind_speed"] == "0-20"
     assert "| ppo | 0-20 |" in (out / "summary.md").read_text()
     assert (out / "sweep.png").stat().st_size > 10_000
+
+
+def test_random_search_space(tmp_path: Path) -> None:
+    from ray.tune.search.sample import Categorical, Float, Integer
+
+    from agents.sweep import param_space
+
+    spec = yaml.safe_load(SMOKE.read_text())
+    spec.update(search="random", num_samples=4, parameters={
+        "algo": ["ppo", "sac"], "seed": {"randint": [0, 100]}, "learning_rate": {"loguniform": [1e-5, 1e-3]},
+        "gamma": {"uniform": [0.98, 0.999]},
+    })
+    space = param_space(load_sweep(_write(tmp_path, spec)))
+    assert isinstance(space["algo"], Categorical) and space["algo"].categories == ["ppo", "sac"]
+    assert isinstance(space["seed"], Integer) and (space["seed"].lower, space["seed"].upper) == (0, 100)
+    assert isinstance(space["learning_rate"], Float) and space["learning_rate"].lower == 1e-5
+    assert isinstance(space["gamma"], Float) and space["gamma"].upper == 0.999
+    assert space["_train"]["timesteps"] == 512  # the fixed part rides along
