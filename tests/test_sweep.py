@@ -68,6 +68,7 @@ def _sweep(out: Path, *extra: str) -> subprocess.Popen:
         [sys.executable, "-m", "agents.sweep", "--config", str(SMOKE), "--out", str(out), *extra],
         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         env={**os.environ, "RAY_DEDUP_LOGS": "0"},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # not inherited as ignored
     )
 
 

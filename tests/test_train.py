@@ -19,6 +19,10 @@ import agents
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, str(ROOT / "train.py"), *args, "--no-progress"],
@@ -71,7 +75,9 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--timesteps", "10000000", "--n-envs", "2",
            "--seed", "0", "--out", str(out), "--eval-freq", "1000000", "--eval-episodes", "1",
            "--checkpoint-freq", "1000000", "--no-progress"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a child of a background job inherits an ignored SIGINT, which Python then leaves ignored
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
     deadline = time.time() + 120
     while time.time() < deadline and not (out / "run.json").exists():
         time.sleep(0.5)
