@@ -18,9 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -215,44 +213,15 @@ def main(argv: list[str] | None = None) -> int:
     }
     (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
 
-    class StopOnCtrlC(BaseCallback):
-        """Ctrl-C asks the run to stop after the current step, so the checkpoint is taken from a clean
-        state (a KeyboardInterrupt can land inside a logger's lock and hang the exit); a second Ctrl-C
-        interrupts at once. Left alone when SIGINT is ignored (e.g. a background job) and off the main
-        thread."""
-
-        requested = False
-
-        def _on_training_start(self) -> None:
-            self._previous = signal.getsignal(signal.SIGINT)
-            # only the main thread may set handlers (Ray Tune runs trials in a worker thread)
-            if self._previous is signal.default_int_handler and threading.current_thread() is threading.main_thread():
-                signal.signal(signal.SIGINT, self._handler)
-
-        def _handler(self, signum: int, frame: Any) -> None:
-            self.requested = True
-            signal.signal(signal.SIGINT, self._previous)
-
-        def _on_step(self) -> bool:
-            return not self.requested
-
-        def _on_training_end(self) -> None:
-            if signal.getsignal(signal.SIGINT) == self._handler:
-                signal.signal(signal.SIGINT, self._previous)
-
     # --- learn: Ctrl-C saves a checkpoint that --resume picks up ------------------------------------
     remaining = max(0, total - model.num_timesteps)
     start = time.time()
-    stopper = StopOnCtrlC()
     try:
         model.learn(
-            remaining, callback=CallbackList([checkpoint, evaluation, stopper]), progress_bar=not args.no_progress,
+            remaining, callback=CallbackList([checkpoint, evaluation]), progress_bar=not args.no_progress,
             reset_num_timesteps=resume is None, tb_log_name=args.algo,
         )
-        interrupted = stopper.requested
     except KeyboardInterrupt:
-        interrupted = True
-    if interrupted:
         stem = ckpt_dir / f"rl_model_{model.num_timesteps}_steps"
         model.save(str(stem))
         if isinstance(train_env, VecNormalize):
