@@ -325,6 +325,15 @@ def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams)
     raise RuntimeError("could not draw a pose with the load clear of the ground; check the crane's limits")
 
 
+def _episode_array(model: np.ndarray, target: np.ndarray, target_pose: np.ndarray) -> np.ndarray:
+    """The kernel's episode array without its wind block (layout ``task.E_*``)."""
+    episode = np.zeros(task.EPISODE_LEN)
+    episode[task.E_MODEL : task.E_MODEL + model.size] = model
+    episode[task.E_TARGET : task.E_TARGET + 3] = target
+    episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+    return episode
+
+
 def _fixed_part(options: EnvOptions, load: LoadParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(start pose, target pose, target, kernel episode array) of the paper scenario: the same every
     episode unless the load is drawn, so the environments compute it once per options."""
@@ -332,12 +341,8 @@ def _fixed_part(options: EnvOptions, load: LoadParams) -> tuple[np.ndarray, np.n
     start = np.asarray(crane.start_pose, dtype=float)
     target_pose = np.array(paper_end_pose(crane), dtype=float)
     target = _hanging_com(target_pose, crane, load)
-    episode = np.zeros(task.EPISODE_LEN)
     model = pack_model(load, crane, relative_wind=options.relative_wind)
-    episode[task.E_MODEL : task.E_MODEL + model.size] = model
-    episode[task.E_TARGET : task.E_TARGET + 3] = target
-    episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
-    return start, target_pose, target, episode
+    return start, target_pose, target, _episode_array(model, target, target_pose)
 
 
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
@@ -380,10 +385,7 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
                 np.eye(3), math.cos(direction), math.sin(direction), 0.0, load.length, load.width, load.height
             )
         model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
-        episode = np.zeros(task.EPISODE_LEN)
-        episode[task.E_MODEL : task.E_MODEL + model.size] = model
-        episode[task.E_TARGET : task.E_TARGET + 3] = target
-        episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+        episode = _episode_array(model, target, target_pose)
     episode[task.E_WIND : task.E_WIND + wind.size] = wind
     state = np.zeros(task.STATE_LEN)
     state[task.S_Y + 4] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)

@@ -225,7 +225,7 @@ def _measure(
     dsx, dsy, dsz = phys[OBS_CABLE + 3], phys[OBS_CABLE + 4], phys[OBS_CABLE + 5]
     dxz = sx * sx + sz * sz
     dyz = sy * sy + sz * sz
-    # atan rather than atan2 (half the cost): the rope hangs below the tip, −s_z > 0 by construction
+    # atan rather than the dearer atan2: the rope hangs below the tip, −s_z > 0 by construction
     obs[O_SWAY] = math.atan(sx / -sz)
     obs[O_SWAY + 1] = math.atan(sy / -sz)
     obs[O_SWAY_RATE] = (-dsx * sz + sx * dsz) / dxz
@@ -256,7 +256,7 @@ def _measure(
         x = obs[i]
         poison += x * 0.0
         # keep the observation inside its space (bounds far beyond normal operation); plain compares
-        # cost a tenth of min/max, which also handle NaN (left alone here: it ends the episode)
+        # are cheaper than min/max, which also handle NaN (left alone here: it ends the episode)
         if x > config[C_OBS_HIGH + i]:
             obs[i] = config[C_OBS_HIGH + i]
         elif x < config[C_OBS_LOW + i]:

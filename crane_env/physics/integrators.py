@@ -46,7 +46,6 @@ __all__ = [
     "rk4_period",
     "rollout_rk4",
     "dp5_period",
-    "rollout_dp5",
     "rollout_fixed",
     "DP5_SCRATCH_ROWS",
     "integrate_accurate",
@@ -302,13 +301,6 @@ def rollout_rk4(
 ) -> tuple[np.ndarray, int, int]:
     """:func:`rollout_fixed` with RK4."""
     return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_RK4)
-
-
-def rollout_dp5(
-    y0: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, winds: np.ndarray, model: np.ndarray, dt: float, n_sub: int
-) -> tuple[np.ndarray, int, int]:
-    """:func:`rollout_fixed` with Dormand–Prince 5 (the environments' integrator)."""
-    return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_DP5)
 
 
 @dataclass(frozen=True)
