@@ -34,21 +34,36 @@ SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "ev
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
-    p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: the YAML's n_timesteps)")
+    p.add_argument(
+        "--timesteps", type=int, default=None, help="total env steps (default: the YAML's n_timesteps)"
+    )
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the YAML's n_envs)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=None, help="run folder (default: runs/<algo>_seed<seed>)")
-    p.add_argument("--config", type=Path, default=None, help="YAML hyperparameters (default: agents/hyperparams/<algo>.yml)")
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="YAML hyperparameters (default: agents/hyperparams/<algo>.yml)",
+    )
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
     p.add_argument(
-        "--override", type=json.loads, default=None, metavar="JSON",
+        "--override",
+        type=json.loads,
+        default=None,
+        metavar="JSON",
         help='update the YAML block, e.g. \'{"learning_rate": 1e-4, "env_kwargs": {"wind_speed": [0, 10]}}\' '
         "(env_kwargs and eval_env_kwargs are merged key by key)",
     )
     p.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=10)
     p.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
-    p.add_argument("--benchmark-episodes", type=int, default=0, help="after training, benchmark this many stochastic episodes against the replay")
+    p.add_argument(
+        "--benchmark-episodes",
+        type=int,
+        default=0,
+        help="after training, benchmark this many stochastic episodes against the replay",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
@@ -137,7 +152,12 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import (
+        BaseCallback,
+        CallbackList,
+        CheckpointCallback,
+        EvalCallback,
+    )
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -168,7 +188,9 @@ def main(argv: list[str] | None = None) -> int:
             train_env = VecNormalize.load(str(resume[1]), train_env)
         else:
             train_env = VecNormalize(train_env, **norm)
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True))
+        eval_env = VecNormalize(
+            eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True)
+        )
 
     # --- model ------------------------------------------------------------------------------------
     algo_cls = {"ppo": PPO, "sac": SAC}[args.algo]
@@ -179,8 +201,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"train.py: resuming from {resume[0].name} at {model.num_timesteps} steps")
     else:
         model = algo_cls(
-            hp.get("policy", "MlpPolicy"), train_env, seed=args.seed, device="cpu", tensorboard_log=str(out / "tb"),
-            verbose=0, **algo_kwargs,
+            hp.get("policy", "MlpPolicy"),
+            train_env,
+            seed=args.seed,
+            device="cpu",
+            tensorboard_log=str(out / "tb"),
+            verbose=0,
+            **algo_kwargs,
         )
 
     # --- callbacks: checkpoints, evaluation (keeps the best model and its normalisation) ------------
@@ -199,17 +226,30 @@ def main(argv: list[str] | None = None) -> int:
             return super()._on_step()
 
     checkpoint = CheckpointCallback(
-        save_freq=max(1, args.checkpoint_freq // n_envs), save_path=str(ckpt_dir),
-        save_replay_buffer=args.algo == "sac", save_vecnormalize=bool(norm),
+        save_freq=max(1, args.checkpoint_freq // n_envs),
+        save_path=str(ckpt_dir),
+        save_replay_buffer=args.algo == "sac",
+        save_vecnormalize=bool(norm),
     )
     evaluation = FixedSeedEval(
-        eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
-        best_model_save_path=str(out), log_path=str(out), deterministic=True, verbose=0,
+        eval_env,
+        n_eval_episodes=args.eval_episodes,
+        eval_freq=max(1, args.eval_freq // n_envs),
+        best_model_save_path=str(out),
+        log_path=str(out),
+        deterministic=True,
+        verbose=0,
         callback_on_new_best=SaveNormalizationWithBest(),
     )
     meta = {
-        "algo": args.algo, "seed": args.seed, "n_envs": n_envs, "timesteps": total, "config": str(config_path),
-        "hyperparams": hp, "residual": residual, "command": " ".join(sys.argv),
+        "algo": args.algo,
+        "seed": args.seed,
+        "n_envs": n_envs,
+        "timesteps": total,
+        "config": str(config_path),
+        "hyperparams": hp,
+        "residual": residual,
+        "command": " ".join(sys.argv),
     }
     (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
 
@@ -218,8 +258,11 @@ def main(argv: list[str] | None = None) -> int:
     start = time.time()
     try:
         model.learn(
-            remaining, callback=CallbackList([checkpoint, evaluation]), progress_bar=not args.no_progress,
-            reset_num_timesteps=resume is None, tb_log_name=args.algo,
+            remaining,
+            callback=CallbackList([checkpoint, evaluation]),
+            progress_bar=not args.no_progress,
+            reset_num_timesteps=resume is None,
+            tb_log_name=args.algo,
         )
     except KeyboardInterrupt:
         stem = ckpt_dir / f"rl_model_{model.num_timesteps}_steps"
@@ -227,8 +270,12 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(train_env, VecNormalize):
             train_env.save(str(ckpt_dir / f"rl_model_vecnormalize_{model.num_timesteps}_steps.pkl"))
         if args.algo == "sac":
-            model.save_replay_buffer(str(ckpt_dir / f"rl_model_replay_buffer_{model.num_timesteps}_steps.pkl"))
-        print(f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume")
+            model.save_replay_buffer(
+                str(ckpt_dir / f"rl_model_replay_buffer_{model.num_timesteps}_steps.pkl")
+            )
+        print(
+            f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume"
+        )
         return 130
     wall = time.time() - start
 
@@ -244,8 +291,19 @@ def main(argv: list[str] | None = None) -> int:
         from agents.benchmark import main as benchmark
 
         benchmark(
-            ["--agents", f"replay,{out}", "--episodes", str(args.benchmark_episodes), "--seed", str(args.seed),
-             "--out", str(out / "benchmark"), "--conditions", "stochastic", "--no-plots"]
+            [
+                "--agents",
+                f"replay,{out}",
+                "--episodes",
+                str(args.benchmark_episodes),
+                "--seed",
+                str(args.seed),
+                "--out",
+                str(out / "benchmark"),
+                "--conditions",
+                "stochastic",
+                "--no-plots",
+            ]
         )
     return 0
 

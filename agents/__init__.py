@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .base import Agent, check_action
 
-__all__ = ["Agent", "check_action", "load_agent", "AGENT_NAMES", "MODELS_DIR"]
+__all__ = ["AGENT_NAMES", "MODELS_DIR", "Agent", "check_action", "load_agent"]
 
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -50,7 +50,9 @@ def load_agent(name_or_path: str | Path) -> Agent:
     if key in ("ppo", "sac"):
         folder = MODELS_DIR / key
         if not folder.exists():
-            raise FileNotFoundError(f"{key}: no shipped model in {folder} yet (train one with train.py --algo {key})")
+            raise FileNotFoundError(
+                f"{key}: no shipped model in {folder} yet (train one with train.py --algo {key})"
+            )
         return _trained(folder, key)
     path = Path(key)
     if not path.exists():
@@ -72,5 +74,8 @@ def _trained(path: Path, name: str | None) -> Agent:
     from .residual import ResidualAgent
 
     return ResidualAgent(
-        load_agent(residual["reference"]), policy, residual["scale"], name=f"{policy.name} (residual on {residual['reference']})"
+        load_agent(residual["reference"]),
+        policy,
+        residual["scale"],
+        name=f"{policy.name} (residual on {residual['reference']})",
     )

@@ -22,7 +22,7 @@ from crane_env import CraneParams, LoadParams
 from .base import check_action
 from .shaping import OnlineShaper, pendulum_period
 
-__all__ = ["DirectShapedAgent", "OBS_JOINTS", "OBS_JOINT_ERROR"]
+__all__ = ["OBS_JOINTS", "OBS_JOINT_ERROR", "DirectShapedAgent"]
 
 OBS_JOINTS = slice(0, 4)  # φ (wrapped), r, θ, ρ in the CraneWind-v0 observation
 OBS_JOINT_ERROR = slice(8, 12)  # joint pose minus target pose (φ wrapped)
@@ -37,7 +37,9 @@ class DirectShapedAgent:
         load, crane: the parameters the sway period and the drive limits come from.
     """
 
-    def __init__(self, kind: str = "zv", load: LoadParams | None = None, crane: CraneParams | None = None) -> None:
+    def __init__(
+        self, kind: str = "zv", load: LoadParams | None = None, crane: CraneParams | None = None
+    ) -> None:
         self.crane = crane or CraneParams()
         self.load = load or LoadParams()
         self.shaper = OnlineShaper(kind, self.crane.control_period)

@@ -1,6 +1,6 @@
 """Learning curves of train.py runs: the evaluation return over training steps.
 
-    python -m agents.learning_curve runs/ppo_residual runs/sac_residual --out figures/learning_curve.png
+python -m agents.learning_curve runs/ppo_residual runs/sac_residual --out figures/learning_curve.png
 """
 
 from __future__ import annotations
@@ -11,10 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_learning_curves", "main"]
+__all__ = ["main", "plot_learning_curves"]
 
 
-def plot_learning_curves(runs: list[Path], out: Path, title: str = "CraneWind-v0: evaluation on the paper scenario") -> Path:
+def plot_learning_curves(
+    runs: list[Path], out: Path, title: str = "CraneWind-v0: evaluation on the paper scenario"
+) -> Path:
     """Plot each run's ``evaluations.npz`` (mean ± std of the episode return per evaluation) to ``out``."""
     import matplotlib
 

@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from .base import Agent, check_action
 
-__all__ = ["ResidualVecEnv", "ResidualAgent"]
+__all__ = ["ResidualAgent", "ResidualVecEnv"]
 
 
 class ResidualVecEnv(VecEnvWrapper):

@@ -31,7 +31,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--rollout", type=int, default=64, help="steps per environment per iteration")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs") / "rllib_ppo", help="checkpoint folder")
-    p.add_argument("--wind-speed", type=float, nargs=2, default=(0.0, 20.0), metavar=("LOW", "HIGH"), help="m/s")
+    p.add_argument(
+        "--wind-speed", type=float, nargs=2, default=(0.0, 20.0), metavar=("LOW", "HIGH"), help="m/s"
+    )
     args = p.parse_args(argv)
     for name in ("iterations", "num_envs", "rollout"):
         if getattr(args, name) < 1:
@@ -88,13 +90,17 @@ def main(argv: list[str] | None = None) -> int:
         steps = int(result.get("num_env_steps_sampled_lifetime", it * batch))
         ret = episode_return_mean(result)
         history.append({"iteration": it, "env_steps": steps, "episode_return_mean": ret})
-        print(f"iteration {it:3d}: {steps:8d} env steps, mean episode return {ret:9.1f}, {time.time() - start:6.1f} s")
+        print(
+            f"iteration {it:3d}: {steps:8d} env steps, mean episode return {ret:9.1f}, {time.time() - start:6.1f} s"
+        )
 
     # --- save --------------------------------------------------------------------------------------
     args.out.mkdir(parents=True, exist_ok=True)
     checkpoint = algo.save_to_path(str(args.out.resolve() / "checkpoint"))
     (args.out / "history.json").write_text(
-        json.dumps({"vector_env": type(env).__name__, "num_envs": env.num_envs, "iterations": history}, indent=2)
+        json.dumps(
+            {"vector_env": type(env).__name__, "num_envs": env.num_envs, "iterations": history}, indent=2
+        )
     )
     print(f"rllib_ppo: checkpoint in {checkpoint}")
     algo.stop()

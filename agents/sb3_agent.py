@@ -68,7 +68,7 @@ class SB3Agent:
         self._obs_rms = None
         if stats_path is not None:
             with open(stats_path, "rb") as f:
-                vecnorm = pickle.load(f)  # noqa: S301  (trusted file, see above)
+                vecnorm = pickle.load(f)
             self._obs_rms = (vecnorm.obs_rms, vecnorm.clip_obs, vecnorm.epsilon) if vecnorm.norm_obs else None
 
     def reset(self) -> None:

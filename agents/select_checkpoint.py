@@ -21,7 +21,7 @@ from pathlib import Path
 from .benchmark import evaluate
 from .sb3_agent import SB3Agent
 
-__all__ = ["candidates", "score", "main"]
+__all__ = ["candidates", "main", "score"]
 
 
 def candidates(run: Path) -> list[tuple[int, Path, Path | None]]:
@@ -65,7 +65,9 @@ def _agent(run: Path, model: Path, stats: Path | None) -> object:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="run folder of train.py")
-    parser.add_argument("--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo)")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo)"
+    )
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--last", type=int, default=0, help="only the last N candidates (0: all)")
@@ -77,11 +79,19 @@ def main(argv: list[str] | None = None) -> int:
         found = found[-args.last :]
     scores = []
     for steps, model, stats in found:
-        results = evaluate({model.stem: _agent(args.run, model, stats)}, "stochastic", args.episodes, args.seed, progress=False)
+        results = evaluate(
+            {model.stem: _agent(args.run, model, stats)},
+            "stochastic",
+            args.episodes,
+            args.seed,
+            progress=False,
+        )
         s = {"steps": steps, "model": str(model), **score(results)}
         scores.append(s)
-        print(f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle {s['median_settle_time']:.1f} s, "
-              f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m")
+        print(
+            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle {s['median_settle_time']:.1f} s, "
+            f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
+        )
     best = min(scores, key=lambda s: (-s["success_rate"], s["median_settle_time"], s["median_final_error"]))
     args.out.mkdir(parents=True, exist_ok=True)
     shutil.copy(best["model"], args.out / "best_model.zip")
@@ -89,9 +99,19 @@ def main(argv: list[str] | None = None) -> int:
     if stats is not None:
         shutil.copy(stats, args.out / "best_model_vecnormalize.pkl")
     shutil.copy(args.run / "run.json", args.out / "run.json")
-    (args.out / "selection.json").write_text(json.dumps(
-        {"episodes": args.episodes, "seed": args.seed, "condition": "stochastic", "best": best, "scores": scores},
-        indent=2, default=str))
+    (args.out / "selection.json").write_text(
+        json.dumps(
+            {
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "condition": "stochastic",
+                "best": best,
+                "scores": scores,
+            },
+            indent=2,
+            default=str,
+        )
+    )
     print(f"best: {best['steps']:,d} steps -> {args.out}")
     return 0
 

@@ -26,12 +26,12 @@ from .replay import ReplayAgent
 __all__ = [
     "SHAPER_KINDS",
     "SHAPER_PLANE",
-    "zv_impulses",
-    "zvd_impulses",
-    "shaper_impulses",
-    "pendulum_period",
     "OnlineShaper",
     "ShapedReplayAgent",
+    "pendulum_period",
+    "shaper_impulses",
+    "zv_impulses",
+    "zvd_impulses",
 ]
 
 #: The shapers :func:`shaper_impulses` and the agent know.
@@ -45,7 +45,9 @@ SHAPER_PLANE = "radial"
 
 
 def _check_period_and_damping(period: float, damping: float) -> None:
-    if not (isinstance(period, (int, float, np.floating, np.integer)) and math.isfinite(period) and period > 0):
+    if not (
+        isinstance(period, (int, float, np.floating, np.integer)) and math.isfinite(period) and period > 0
+    ):
         raise ValueError(f"period: must be a finite number > 0 (s), got {period!r}")
     if not (isinstance(damping, (int, float, np.floating, np.integer)) and 0.0 <= damping < 1.0):
         raise ValueError(f"damping: must lie in [0, 1), got {damping!r}")
@@ -125,9 +127,15 @@ def pendulum_period(
         plane: ``"radial"`` (boom-radial plane, rotation about body y: J = Jyy) or ``"tangential"``
             (J = Jxx), for the box in its upright start heading.
     """
-    if not (isinstance(rope_length, (int, float, np.floating, np.integer)) and math.isfinite(rope_length) and rope_length > 0):
+    if not (
+        isinstance(rope_length, (int, float, np.floating, np.integer))
+        and math.isfinite(rope_length)
+        and rope_length > 0
+    ):
         raise ValueError(f"rope_length: must be a finite number > 0 (m), got {rope_length!r}")
-    if not (isinstance(gravity, (int, float, np.floating, np.integer)) and math.isfinite(gravity) and gravity > 0):
+    if not (
+        isinstance(gravity, (int, float, np.floating, np.integer)) and math.isfinite(gravity) and gravity > 0
+    ):
         raise ValueError(f"gravity: must be a finite number > 0 (m/s²), got {gravity!r}")
     if plane not in ("radial", "tangential"):
         raise ValueError(f"plane: expected 'radial' or 'tangential', got {plane!r}")
@@ -243,7 +251,9 @@ class ShapedReplayAgent:
         crane: the crane (control period, start rope length, g); default parameters otherwise.
     """
 
-    def __init__(self, kind: str = "zv", load: LoadParams | None = None, crane: CraneParams | None = None) -> None:
+    def __init__(
+        self, kind: str = "zv", load: LoadParams | None = None, crane: CraneParams | None = None
+    ) -> None:
         if kind not in SHAPER_KINDS:
             raise ValueError(f"kind: expected one of {SHAPER_KINDS}, got {kind!r}")
         self.name = kind

@@ -57,7 +57,13 @@ ROOT = Path(__file__).resolve().parent.parent
 ENV_KEYS = ("wind_speed", "randomize_load")  # trial parameters that set the environment
 SCRIPT_PARAMS = ("algo", "seed")  # trial parameters that are train.py options
 TRAIN_OPTIONS = ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq")
-METRICS = ("success_rate", "median_settle_time", "median_residual_amplitude", "median_final_error", "median_max_sway")
+METRICS = (
+    "success_rate",
+    "median_settle_time",
+    "median_residual_amplitude",
+    "median_final_error",
+    "median_max_sway",
+)
 METRIC_LABELS = {
     "success_rate": "success rate",
     "median_settle_time": "median settle time (s)",
@@ -68,7 +74,7 @@ METRIC_LABELS = {
 SEARCHES = ("grid", "random")
 DISTRIBUTIONS = ("uniform", "loguniform", "randint")
 
-__all__ = ["load_sweep", "param_space", "run_trial", "trial_metrics", "gather", "main"]
+__all__ = ["gather", "load_sweep", "main", "param_space", "run_trial", "trial_metrics"]
 
 
 # --- the sweep file ------------------------------------------------------------------------------
@@ -79,7 +85,16 @@ def load_sweep(path: Path) -> dict[str, Any]:
         spec = yaml.safe_load(f)
     if not isinstance(spec, dict):
         raise ValueError(f"sweep: {path} is not a mapping")
-    unknown = set(spec) - {"name", "search", "num_samples", "max_concurrent", "cpus_per_trial", "parameters", "train", "benchmark"}
+    unknown = set(spec) - {
+        "name",
+        "search",
+        "num_samples",
+        "max_concurrent",
+        "cpus_per_trial",
+        "parameters",
+        "train",
+        "benchmark",
+    }
     if unknown:
         raise ValueError(f"sweep: unknown keys {sorted(unknown)}")
     spec.setdefault("name", Path(path).stem)
@@ -99,7 +114,9 @@ def load_sweep(path: Path) -> dict[str, Any]:
     for name, values in params.items():
         if isinstance(values, dict):
             if spec["search"] != "random" or len(values) != 1 or next(iter(values)) not in DISTRIBUTIONS:
-                raise ValueError(f"parameters: {name}: a distribution needs search: random and one of {DISTRIBUTIONS}")
+                raise ValueError(
+                    f"parameters: {name}: a distribution needs search: random and one of {DISTRIBUTIONS}"
+                )
         elif not (isinstance(values, list) and values):
             raise ValueError(f"parameters: {name}: expected a non-empty list of values")
     for algo in params["algo"] if isinstance(params["algo"], list) else []:
@@ -108,7 +125,9 @@ def load_sweep(path: Path) -> dict[str, Any]:
     train = spec["train"]
     unknown = set(train) - set(TRAIN_OPTIONS) - {"config", "overrides"}
     if unknown:
-        raise ValueError(f"train: unknown keys {sorted(unknown)}; allowed are {sorted(TRAIN_OPTIONS + ('config', 'overrides'))}")
+        raise ValueError(
+            f"train: unknown keys {sorted(unknown)}; allowed are {sorted(TRAIN_OPTIONS + ('config', 'overrides'))}"
+        )
     configs = train.get("config") or {}
     if not isinstance(configs, dict):
         raise ValueError("train: config: expected a mapping algo -> YAML file")
@@ -130,7 +149,7 @@ def param_space(spec: Mapping[str, Any]) -> dict[str, Any]:
     space: dict[str, Any] = {}
     for name, values in spec["parameters"].items():
         if isinstance(values, dict):
-            (kind, (lo, hi)), = values.items()
+            ((kind, (lo, hi)),) = values.items()
             space[name] = getattr(tune, kind)(lo, hi)
         elif spec["search"] == "grid":
             space[name] = tune.grid_search(values)
@@ -194,8 +213,12 @@ def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None)
     )
     env_kwargs = {"randomize_load": bool(params["randomize_load"])} if "randomize_load" in params else {}
     results = evaluate(
-        {"trial": load_agent(run)}, [condition], int(bench.get("episodes", 20)), int(bench.get("seed", 0)),
-        env_kwargs=env_kwargs, progress=False,
+        {"trial": load_agent(run)},
+        [condition],
+        int(bench.get("episodes", 20)),
+        int(bench.get("seed", 0)),
+        env_kwargs=env_kwargs,
+        progress=False,
     )
     summary = summarise(results)
     if out is not None:
@@ -265,7 +288,9 @@ def _groups(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, str], lis
     for r in rows:
         if r["status"] != "done":
             continue
-        out.setdefault((str(r["algo"]), str(r.get("wind_speed", "")), str(r.get("randomize_load", ""))), []).append(r)
+        out.setdefault(
+            (str(r["algo"]), str(r.get("wind_speed", "")), str(r.get("randomize_load", ""))), []
+        ).append(r)
     return out
 
 
@@ -288,12 +313,18 @@ def summary_markdown(rows: Sequence[Mapping[str, Any]], spec: Mapping[str, Any])
         f"trial's level ({spec['benchmark'].get('episodes', 20)} episodes from seed {spec['benchmark'].get('seed', 0)}); "
         "mean ± std over the seeds (a settle time is the median over the settled episodes).",
         "",
-        "| algo | wind level (m/s) | randomize_load | seeds | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |",
+        "| algo | wind level (m/s) | randomize_load | seeds | "
+        + " | ".join(METRIC_LABELS[m] for m in METRICS)
+        + " |",
         "| --- | --- | --- | ---: | " + " | ".join("---:" for _ in METRICS) + " |",
     ]
     for (algo, wind, load), group in sorted(_groups(rows).items()):
         cells = [_mean_std([r[m] for r in group]) for m in METRICS]
-        lines.append(f"| {algo} | {wind or 'default'} | {load or 'default'} | {len(group)} | " + " | ".join(cells) + " |")
+        lines.append(
+            f"| {algo} | {wind or 'default'} | {load or 'default'} | {len(group)} | "
+            + " | ".join(cells)
+            + " |"
+        )
     failed = [r["trial"] for r in rows if r["status"] != "done"]
     if failed:
         lines += ["", f"Not done: {', '.join(failed)}."]
@@ -314,12 +345,27 @@ def plot(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     width = 0.8 / max(1, len(series))
     for ax, metric in zip(axes[0], METRICS):
         for s, (algo, load) in enumerate(series):
-            label = algo if load in ("", "default") or len(series) == len({a for a, _ in series}) else f"{algo}, load {load}"
+            label = (
+                algo
+                if load in ("", "default") or len(series) == len({a for a, _ in series})
+                else f"{algo}, load {load}"
+            )
             for w, wind in enumerate(winds):
-                vals = [float(r[metric]) for r in groups.get((algo, wind, load), []) if r[metric] != "" and math.isfinite(float(r[metric]))]
+                vals = [
+                    float(r[metric])
+                    for r in groups.get((algo, wind, load), [])
+                    if r[metric] != "" and math.isfinite(float(r[metric]))
+                ]
                 x = w + (s - (len(series) - 1) / 2) * width
                 if vals:
-                    ax.bar(x, statistics.mean(vals), width * 0.9, color=f"C{s}", alpha=0.35, label=label if w == 0 else None)
+                    ax.bar(
+                        x,
+                        statistics.mean(vals),
+                        width * 0.9,
+                        color=f"C{s}",
+                        alpha=0.35,
+                        label=label if w == 0 else None,
+                    )
                     ax.plot([x] * len(vals), vals, "o", color=f"C{s}", ms=4)
         ax.set_xticks(range(len(winds)), [w or "default" for w in winds])
         ax.set_xlabel("wind level (m/s)")
@@ -335,9 +381,22 @@ def plot(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", type=Path, required=True, help="sweep file (e.g. sweeps/smoke.yml)")
-    parser.add_argument("--out", type=Path, required=True, help="sweep folder (results.csv, summary.md, sweep.png, Tune's state)")
-    parser.add_argument("--address", default=None, help="Ray cluster address ('auto': the running cluster); default: a local Ray")
-    parser.add_argument("--resume", action="store_true", help="restore the experiment in --out and run the unfinished trials only")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="sweep folder (results.csv, summary.md, sweep.png, Tune's state)",
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster address ('auto': the running cluster); default: a local Ray",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="restore the experiment in --out and run the unfinished trials only",
+    )
     args = parser.parse_args(argv)
     try:
         spec = load_sweep(args.config)
@@ -362,7 +421,9 @@ def main(argv: list[str] | None = None) -> int:
         tuner = tune.Tuner(
             trainable,
             param_space=param_space(spec),
-            tune_config=tune.TuneConfig(num_samples=spec["num_samples"], max_concurrent_trials=spec.get("max_concurrent")),
+            tune_config=tune.TuneConfig(
+                num_samples=spec["num_samples"], max_concurrent_trials=spec.get("max_concurrent")
+            ),
             run_config=tune.RunConfig(name=spec["name"], storage_path=str(out), verbose=1),
         )
     grid = tuner.fit()

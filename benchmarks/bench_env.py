@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 try:
-    import crane_env  # noqa: F401  (registers CraneWind-v0)
+    import crane_env
 except ImportError:  # run from a checkout without installing
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
     import crane_env  # noqa: F401
@@ -84,8 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]
 
-    print(f"python {platform.python_version()}, gymnasium {gym.__version__}, numba {numba.__version__}, "
-          f"numpy {np.__version__}; {os.cpu_count()} CPUs, numba threads {numba.get_num_threads()}")
+    print(
+        f"python {platform.python_version()}, gymnasium {gym.__version__}, numba {numba.__version__}, "
+        f"numpy {np.__version__}; {os.cpu_count()} CPUs, numba threads {numba.get_num_threads()}"
+    )
     runs: dict[str, object] = {
         "Pendulum-v1 (gymnasium.make)": SingleEnvRun("Pendulum-v1"),
         "CraneWind-v0 (gymnasium.make)": SingleEnvRun("CraneWind-v0"),
@@ -104,12 +106,16 @@ def main(argv: list[str] | None = None) -> int:
             rates[name].append(this_round[name])
         for name in runs:
             ratios[name].append(this_round[name] / this_round["Pendulum-v1 (gymnasium.make)"])
-    print(f"\n{'environment':34s} {'steps/s (median)':>17s} {'× Pendulum-v1 (median, min–max over rounds)':>46s}")
+    print(
+        f"\n{'environment':34s} {'steps/s (median)':>17s} {'× Pendulum-v1 (median, min–max over rounds)':>46s}"
+    )
     rows = []
     for name in runs:
         med_rate, med_ratio = statistics.median(rates[name]), statistics.median(ratios[name])
         rows.append((name, med_rate, med_ratio))
-        print(f"{name:34s} {med_rate:17,.0f} {med_ratio:22.2f} ({min(ratios[name]):.2f}–{max(ratios[name]):.2f})")
+        print(
+            f"{name:34s} {med_rate:17,.0f} {med_ratio:22.2f} ({min(ratios[name]):.2f}–{max(ratios[name]):.2f})"
+        )
     single = statistics.median(ratios["CraneWind-v0 (gymnasium.make)"])
     vec_key = "CraneWind-v0 make_vec N=1024"
     print()
@@ -118,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
         vec = statistics.median(ratios[vec_key])
         print(f"[{'PASS' if vec >= 10 else 'FAIL'}] vector env N=1024 >= 10x Pendulum-v1: {vec:.1f}x")
     if args.json:
-        args.json.write_text(json.dumps({"rows": [{"env": n, "steps_per_s": r, "ratio": q} for n, r, q in rows]}, indent=2))
+        args.json.write_text(
+            json.dumps({"rows": [{"env": n, "steps_per_s": r, "ratio": q} for n, r, q in rows]}, indent=2)
+        )
     return 0
 
 

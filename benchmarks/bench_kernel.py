@@ -36,7 +36,7 @@ from crane_env.physics.wind import WIND_PARAMS_SIZE, WIND_STATE_SIZE, wind_advan
 
 
 @njit(cache=True)
-def _loop_step(state, episode, streams, config, action, obs, info, scratch, n):  # noqa: ANN001, ANN202
+def _loop_step(state, episode, streams, config, action, obs, info, scratch, n):
     s0, r0 = state.copy(), streams.copy()
     acc = 0.0
     for _ in range(n):
@@ -48,7 +48,7 @@ def _loop_step(state, episode, streams, config, action, obs, info, scratch, n): 
 
 
 @njit(cache=True)
-def _loop_dp5(y, q, qd, qdd, wind, model, k, aux, n):  # noqa: ANN001, ANN202
+def _loop_dp5(y, q, qd, qdd, wind, model, k, aux, n):
     y0 = y.copy()
     acc = 0
     for _ in range(n):
@@ -58,7 +58,7 @@ def _loop_dp5(y, q, qd, qdd, wind, model, k, aux, n):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def _loop_rhs(y, q, qd, qdd, wind, model, dy, aux, n):  # noqa: ANN001, ANN202
+def _loop_rhs(y, q, qd, qdd, wind, model, dy, aux, n):
     acc = 0.0
     for j in range(n):
         y[0] += 1e-12  # a new state each time, so nothing is hoisted out of the loop
@@ -68,19 +68,26 @@ def _loop_rhs(y, q, qd, qdd, wind, model, dy, aux, n):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def _loop_measure(state, episode, config, obs, info, scratch, n):  # noqa: ANN001, ANN202
+def _loop_measure(state, episode, config, obs, info, scratch, n):
     acc = 0
     for _ in range(n):
         state[0] += 1e-12
         acc += task._measure(
-            state, episode, config, scratch[task._QDD : task._QDD + 4], scratch[task._WIND : task._WIND + 3],
-            obs, info, scratch, True,
+            state,
+            episode,
+            config,
+            scratch[task._QDD : task._QDD + 4],
+            scratch[task._WIND : task._WIND + 3],
+            obs,
+            info,
+            scratch,
+            True,
         )
     return acc
 
 
 @njit(cache=True)
-def _loop_wind(wp, ws, streams, n):  # noqa: ANN001, ANN202
+def _loop_wind(wp, ws, streams, n):
     acc = 0.0
     for j in range(n):
         wind_advance(wp, ws, streams, j * 0.1)
@@ -89,7 +96,7 @@ def _loop_wind(wp, ws, streams, n):  # noqa: ANN001, ANN202
     return acc
 
 
-def best_ns(fn, args: tuple, n: int, repeats: int) -> float:  # noqa: ANN001
+def best_ns(fn, args: tuple, n: int, repeats: int) -> float:
     fn(*args, 10)  # compile / warm up
     best = float("inf")
     for _ in range(repeats):
@@ -115,12 +122,20 @@ def kernel_parts(repeats: int) -> None:
     wp = episode[task.E_WIND : task.E_WIND + WIND_PARAMS_SIZE].copy()
     ws = state[task.S_WIND_PROC : task.S_WIND_PROC + WIND_STATE_SIZE].copy()
     n = 100_000
-    step = best_ns(_loop_step, (state, episode, streams, venv._config, action, obs, info, scratch), n, repeats)
+    step = best_ns(
+        _loop_step, (state, episode, streams, venv._config, action, obs, info, scratch), n, repeats
+    )
     rows = [
         ("step_one (whole env-step)", step),
         ("dp5_period (7 RHS)", best_ns(_loop_dp5, (y.copy(), q, qd, qdd, wind, model, k, aux), n, repeats)),
-        ("  one RHS, called alone", best_ns(_loop_rhs, (y.copy(), q, qd, qdd, wind, model, dy, aux), n, repeats)),
-        ("end-of-step measurement", best_ns(_loop_measure, (state.copy(), episode, venv._config, obs, info, scratch), n, repeats)),
+        (
+            "  one RHS, called alone",
+            best_ns(_loop_rhs, (y.copy(), q, qd, qdd, wind, model, dy, aux), n, repeats),
+        ),
+        (
+            "end-of-step measurement",
+            best_ns(_loop_measure, (state.copy(), episode, venv._config, obs, info, scratch), n, repeats),
+        ),
         ("wind process, one period", best_ns(_loop_wind, (wp, ws, streams.copy()), n, repeats)),
     ]
     print(f"{'compiled part':30s} {'ns (best)':>10s} {'share of step':>14s}")
@@ -136,12 +151,13 @@ def vector_split(num_envs: int, calls: int) -> None:
         venv.step(actions[k % 16])
     spent = {"kernel": 0.0, "resets": 0.0, "info dict": 0.0}
 
-    def timed(name: str, fn):  # noqa: ANN001, ANN202
-        def wrapper(*a, **kw):  # noqa: ANN002, ANN003, ANN202
+    def timed(name: str, fn):
+        def wrapper(*a, **kw):
             t0 = time.perf_counter()
             out = fn(*a, **kw)
             spent[name] += time.perf_counter() - t0
             return out
+
         return wrapper
 
     venv._step_batch = timed("kernel", venv._step_batch)
@@ -153,7 +169,9 @@ def vector_split(num_envs: int, calls: int) -> None:
         resets += int(venv._needs_reset.sum())
         venv.step(actions[k % 16])
     total = time.perf_counter() - t0
-    print(f"\nvector env, N = {num_envs}, {calls} calls, {resets / (calls * num_envs):.2%} of episodes reset per step")
+    print(
+        f"\nvector env, N = {num_envs}, {calls} calls, {resets / (calls * num_envs):.2%} of episodes reset per step"
+    )
     print(f"{'part of a call':30s} {'us per call':>12s} {'ns per env-step':>16s} {'share':>7s}")
     parts = [*spent.items(), ("rest (Python)", total - sum(spent.values())), ("total", total)]
     for name, sec in parts:

@@ -65,7 +65,7 @@ from typing import Any, TypeVar
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 try:
     import crane_env
@@ -73,11 +73,11 @@ except ImportError:  # not installed: run from a checkout
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
     import crane_env
 
-import numba  # noqa: E402
-import scipy  # noqa: E402
+import numba
+import scipy
 
-from crane_env.physics.integrators import rollout_rk4  # noqa: E402
-from crane_env.simulation import plan_open_loop  # noqa: E402  (the planning simulate() uses)
+from crane_env.physics.integrators import rollout_rk4
+from crane_env.simulation import plan_open_loop
 
 T = TypeVar("T")
 
@@ -389,8 +389,12 @@ def main(argv: list[str] | None = None) -> int:
     if not identical:
         print("warning: the core's states differ from simulate(method='rk4'): its inputs are not the same")
     print()
-    print(f"[{verdict(ok_speed)}] rk4 ≥ {SPEEDUP_TARGET:.0f}× faster than the paper setting: {speedup_paper:.1f}×")
-    print(f"[{verdict(ok_error)}] rk4 error at 90 s < {ERROR_TARGET * 1e3:.0f} mm: {rk4.final_error_m * 1e3:.4f} mm")
+    print(
+        f"[{verdict(ok_speed)}] rk4 ≥ {SPEEDUP_TARGET:.0f}× faster than the paper setting: {speedup_paper:.1f}×"
+    )
+    print(
+        f"[{verdict(ok_error)}] rk4 error at 90 s < {ERROR_TARGET * 1e3:.0f} mm: {rk4.final_error_m * 1e3:.4f} mm"
+    )
     print(f"[{verdict(ok_substep)}] RK4 sub-step < {SUBSTEP_TARGET_US:.0f} µs: {us_substep:.3f} µs")
 
     if args.json is not None:

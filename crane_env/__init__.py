@@ -11,7 +11,8 @@ from .simulation import SimulationResult, initial_state, simulate
 
 __version__ = "0.1.0"
 
-from gymnasium.envs.registration import register as _register, registry as _registry
+from gymnasium.envs.registration import register as _register
+from gymnasium.envs.registration import registry as _registry
 
 if "CraneWind-v0" not in _registry:
     _register(
@@ -22,14 +23,14 @@ if "CraneWind-v0" not in _registry:
     )
 
 __all__ = [
-    "CraneParams",
-    "LoadParams",
     "JOINT_NAMES",
-    "paper_cycle",
     "PAPER_CYCLE_DURATION",
     "PAPER_PENDULUMS",
+    "CraneParams",
+    "LoadParams",
     "PendulumCase",
-    "simulate",
     "SimulationResult",
     "initial_state",
+    "paper_cycle",
+    "simulate",
 ]

@@ -53,15 +53,15 @@ from .scenarios import PAPER_CYCLE_DURATION, PAPER_PENDULUMS, paper_cycle
 from .simulation import SimulationResult, simulate
 
 __all__ = [
-    "run_all",
-    "main",
-    "build_parser",
-    "percent_variation",
-    "box_vertices",
-    "expected_figures",
-    "RunSpec",
     "PAPER_FORCE_DIFFERENCES",
     "SUMMARY_COLUMNS",
+    "RunSpec",
+    "box_vertices",
+    "build_parser",
+    "expected_figures",
+    "main",
+    "percent_variation",
+    "run_all",
 ]
 
 #: Duration of the stationary-boom pendulum runs (s).
@@ -345,7 +345,9 @@ def _speed_label(speed: float) -> str:
     return f"V_w = {speed:g} m/s"
 
 
-def _plot_pendulum_trajectories(variant: str, runs: dict[RunSpec, SimulationResult], path: Path, files: list) -> None:
+def _plot_pendulum_trajectories(
+    variant: str, runs: dict[RunSpec, SimulationResult], path: Path, files: list
+) -> None:
     fig = _figure(20, 9.5)
     axes = fig.subplots(2, 4)
     panels = (
@@ -355,7 +357,9 @@ def _plot_pendulum_trajectories(variant: str, runs: dict[RunSpec, SimulationResu
         ("com", (0, 2), "C − Ω", "lifting plane x–z"),
     )
     names = "xyz"
-    for row, (area, tag) in enumerate((("variable", "(a) variable effective area"), ("fixed", "(b) fixed area"))):
+    for row, (area, tag) in enumerate(
+        (("variable", "(a) variable effective area"), ("fixed", "(b) fixed area"))
+    ):
         for col, (attr, (i, j), what, plane) in enumerate(panels):
             ax = axes[row, col]
             for speed in WIND_SPEEDS:
@@ -409,8 +413,10 @@ def _plot_pendulum_forces(
         ax.set_title(f"{tag} {_speed_label(speed)}")
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("wind force |F_w| (N)")
-        top = max(float(np.max(np.linalg.norm(runs[_pendulum_spec(variant, speed, a)].wind_force, axis=1)))
-                  for a in ("fixed", "variable"))
+        top = max(
+            float(np.max(np.linalg.norm(runs[_pendulum_spec(variant, speed, a)].wind_force, axis=1)))
+            for a in ("fixed", "variable")
+        )
         ax.set_ylim(0, 1.2 * top)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", ncol=2, fontsize=9)
@@ -439,8 +445,17 @@ def _plot_controls(res: SimulationResult, crane: CraneParams, path: Path, files:
     axes[-1].set_xlabel("time t (s)")
     fig.legend(
         handles=[
-            Line2D([], [], color="0.6", ls="--", lw=1.0, label="command × max speed (normalised action, held 0.1 s)"),
-            Line2D([], [], color="0.2", lw=1.6, label="joint velocity (follows at most at max speed / 0.5 s)"),
+            Line2D(
+                [],
+                [],
+                color="0.6",
+                ls="--",
+                lw=1.0,
+                label="command × max speed (normalised action, held 0.1 s)",
+            ),
+            Line2D(
+                [], [], color="0.2", lw=1.6, label="joint velocity (follows at most at max speed / 0.5 s)"
+            ),
         ],
         loc="outside lower center",
         ncol=2,
@@ -454,7 +469,9 @@ def _plot_controls(res: SimulationResult, crane: CraneParams, path: Path, files:
     _save(fig, path, files)
 
 
-def _plot_cycle_trajectories(direction: str, runs: dict[RunSpec, SimulationResult], path: Path, files: list) -> None:
+def _plot_cycle_trajectories(
+    direction: str, runs: dict[RunSpec, SimulationResult], path: Path, files: list
+) -> None:
     fig = _figure(19, 6.5)
     axes = fig.subplots(1, 3)
     planes = ((0, 1, "rotation plane x–y"), (0, 2, "lifting plane x–z"), (1, 2, "lifting plane y–z"))
@@ -462,7 +479,9 @@ def _plot_cycle_trajectories(direction: str, runs: dict[RunSpec, SimulationResul
     for ax, (i, j, plane) in zip(axes, planes):
         for speed in WIND_SPEEDS:
             res = runs[_cycle_spec(speed, direction)]
-            ax.plot(res.com[:, i], res.com[:, j], color=_SPEED_COLOURS[speed], lw=1.2, label=_speed_label(speed))
+            ax.plot(
+                res.com[:, i], res.com[:, j], color=_SPEED_COLOURS[speed], lw=1.2, label=_speed_label(speed)
+            )
         start = runs[_cycle_spec(0.0, direction)].com[0]
         ax.plot(start[i], start[j], "ko", ms=4, label="start (t = 0)")
         ax.set_xlabel(f"{names[i]}_C (m)")
@@ -488,7 +507,9 @@ def _sample_at(res: SimulationResult, t: float) -> int | None:
 
 def _draw_box(ax, verts: np.ndarray, colour: str) -> None:
     faces = [[verts[i] for i in face] for face in _BOX_FACES]
-    ax.add_collection3d(Poly3DCollection(faces, facecolors=colour, edgecolors="k", linewidths=0.6, alpha=0.25))
+    ax.add_collection3d(
+        Poly3DCollection(faces, facecolors=colour, edgecolors="k", linewidths=0.6, alpha=0.25)
+    )
 
 
 def _plot_orientation(
@@ -550,7 +571,9 @@ def _plot_variation(axis: str, runs: dict[RunSpec, SimulationResult], path: Path
         for speed, style in ((10.0, "-"), (20.0, ":")):
             res = runs[_cycle_spec(speed, direction)]
             pv = percent_variation(res.com[:, i], calm.com[:, i])
-            ax.plot(res.t[: len(pv)], pv, style, color=_SPEED_COLOURS[speed], lw=1.6, label=_speed_label(speed))
+            ax.plot(
+                res.t[: len(pv)], pv, style, color=_SPEED_COLOURS[speed], lw=1.6, label=_speed_label(speed)
+            )
         ax.axvline(80.0, color="0.5", lw=0.8, ls="--")
         ax.text(80.5, 0.02, "end of forcing", transform=ax.get_xaxis_transform(), fontsize=8, color="0.4")
         ax.set_title(f"{tag} wind toward +{direction}")
@@ -735,7 +758,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m crane_env.paper",
         description="Reproduce the figures of the paper (Sections 4.1-4.2) and a summary table.",
     )
-    parser.add_argument("--out", type=Path, default=Path("figures"), help="output directory (default: figures)")
+    parser.add_argument(
+        "--out", type=Path, default=Path("figures"), help="output directory (default: figures)"
+    )
     parser.add_argument(
         "--method",
         choices=tuple(SAMPLE_DT),

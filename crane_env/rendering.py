@@ -36,7 +36,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pygame
 
-__all__ = ["RenderFrame", "CraneRenderer", "BASE_SECTION_LENGTH", "LOAD_COLOR", "demo_frame"]
+__all__ = ["BASE_SECTION_LENGTH", "LOAD_COLOR", "CraneRenderer", "RenderFrame", "demo_frame"]
 
 #: Length of the boom's fixed base section (m); the rest of the boom is the thinner extension.
 BASE_SECTION_LENGTH = 8.0
@@ -670,10 +670,14 @@ class CraneRenderer:
         height = max(float(t[2]), 0.0)
         n = max(1, int(height / 0.5))
         zs = np.linspace(0.0, height, 2 * n + 1)
-        return [
-            (np.array([t[0], t[1], zs[k]]), np.array([t[0], t[1], zs[k + 1]]), TARGET_LINE_COLOR, 1)
-            for k in range(0, len(zs) - 1, 2)
-        ] if height > 0.05 else []
+        return (
+            [
+                (np.array([t[0], t[1], zs[k]]), np.array([t[0], t[1], zs[k + 1]]), TARGET_LINE_COLOR, 1)
+                for k in range(0, len(zs) - 1, 2)
+            ]
+            if height > 0.05
+            else []
+        )
 
     def _draw_target_marker(self, x: float, y: float) -> None:
         """Crosshair ring on the target point at screen (x, y) (px)."""

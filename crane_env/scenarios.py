@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["paper_cycle", "PendulumCase", "PAPER_PENDULUMS", "PAPER_CYCLE_DURATION"]
+__all__ = ["PAPER_CYCLE_DURATION", "PAPER_PENDULUMS", "PendulumCase", "paper_cycle"]
 
 #: 80 s of forced motion then 10 s of free motion (s).
 PAPER_CYCLE_DURATION = 90.0

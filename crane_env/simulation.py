@@ -18,18 +18,18 @@ from .physics.aerodynamics import effective_area
 from .physics.integrators import (
     FAIL_NONE,
     FAILURE_NAMES,
+    SCHEME_DP5,
+    SCHEME_RK4,
     evaluate_samples,
     integrate_accurate,
     plan_joint_trajectory,
-    SCHEME_DP5,
-    SCHEME_RK4,
     rollout_fixed,
 )
 from .physics.kinematics import tip_kinematics
 from .physics.params import CraneParams, LoadParams, pack_model
 from .physics.rotation import bryant_to_matrix, matrix_to_quat
 
-__all__ = ["simulate", "SimulationResult", "initial_state", "plan_open_loop", "OpenLoopPlan", "METHODS"]
+__all__ = ["METHODS", "OpenLoopPlan", "SimulationResult", "initial_state", "plan_open_loop", "simulate"]
 
 #: Integration methods of :func:`simulate`.
 METHODS = ("accurate", "dp5", "rk4", "paper")
@@ -232,14 +232,25 @@ def plan_open_loop(
         raise ValueError(f"wind_direction: must be finite, got {wind_direction!r}")
     commands = _commands(controls, n, dt)
     y0 = initial_state(
-        load, crane, offset=initial_offset, velocity=initial_velocity, bryant=initial_bryant, omega=initial_omega
+        load,
+        crane,
+        offset=initial_offset,
+        velocity=initial_velocity,
+        bryant=initial_bryant,
+        omega=initial_omega,
     )
     wind = wind_speed * np.array([math.cos(wind_direction), math.sin(wind_direction), 0.0])
     area = None
     if fixed_area:
         rot0 = bryant_to_matrix(*initial_bryant)
         area = effective_area(
-            rot0, math.cos(wind_direction), math.sin(wind_direction), 0.0, load.length, load.width, load.height
+            rot0,
+            math.cos(wind_direction),
+            math.sin(wind_direction),
+            0.0,
+            load.length,
+            load.width,
+            load.height,
         )
     model = pack_model(load, crane, relative_wind=relative_wind, fixed_area=area)
     limits = crane.limits
@@ -377,7 +388,9 @@ def simulate(
         times, states, periods = sol.times, sol.states, sol.periods
         code, t_fail, n_rhs = sol.failure, sol.failure_time, sol.n_rhs
 
-    joints, joint_vel, obs, aux, energy = evaluate_samples(times, states, periods, q, qd, qdd, winds, model, dt)
+    joints, joint_vel, obs, aux, energy = evaluate_samples(
+        times, states, periods, q, qd, qdd, winds, model, dt
+    )
     failure = FAILURE_NAMES[code]
     if failure is not None:
         warnings.warn(f"simulate: stopped by {failure} at t = {t_fail:.3f} s", RuntimeWarning, stacklevel=2)

@@ -65,7 +65,14 @@ def test_partial_commands_and_rate_limit() -> None:
 
 
 def test_driving_into_a_bound_stops_exactly_on_it() -> None:
-    for joint, sign, bound in ((1, 1, 20.0), (1, -1, 8.0), (2, 1, math.radians(80)), (2, -1, math.radians(10)), (3, -1, 1.0), (3, 1, 25.0)):
+    for joint, sign, bound in (
+        (1, 1, 20.0),
+        (1, -1, 8.0),
+        (2, 1, math.radians(80)),
+        (2, -1, math.radians(10)),
+        (3, -1, 1.0),
+        (3, 1, 25.0),
+    ):
         cmd = np.zeros((1200, 4))
         cmd[:, joint] = sign
         q, qd, _ = _plan(cmd)

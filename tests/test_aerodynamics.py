@@ -30,8 +30,12 @@ def _hull_area(rot: np.ndarray, w: np.ndarray) -> float:
 
 @settings(max_examples=100, deadline=None)
 @given(
-    st.floats(-3.1, 3.1), st.floats(-1.5, 1.5), st.floats(-3.1, 3.1),
-    st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1),
+    st.floats(-3.1, 3.1),
+    st.floats(-1.5, 1.5),
+    st.floats(-3.1, 3.1),
+    st.floats(-1, 1),
+    st.floats(-1, 1),
+    st.floats(-1, 1),
 )
 def test_effective_area_is_the_projected_box(psi, th, ph, wx, wy, wz) -> None:
     w = np.array([wx, wy, wz])

@@ -31,8 +31,12 @@ def test_conical_pendulum_radius_and_period() -> None:
     """h = 0, static tip: the paper's rotational case is a conical pendulum of radius 0.5 m, T = 4.4744 s."""
     case = crane_env.PAPER_PENDULUMS["rotational"]
     res = simulate(
-        duration=20.0, load=LoadParams(attach_height=0.0), relative_wind=False,
-        initial_offset=case.offset, initial_velocity=case.velocity, sample_dt=0.01,
+        duration=20.0,
+        load=LoadParams(attach_height=0.0),
+        relative_wind=False,
+        initial_offset=case.offset,
+        initial_velocity=case.velocity,
+        sample_dt=0.01,
     )
     s = res.attachment - res.tip
     radius = np.hypot(s[:, 0], s[:, 1])
@@ -46,7 +50,8 @@ def test_conical_pendulum_radius_and_period() -> None:
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    st.floats(0.1, 0.6), st.floats(0, 2 * math.pi),  # tilted: never the trivial state at rest
+    st.floats(0.1, 0.6),
+    st.floats(0, 2 * math.pi),  # tilted: never the trivial state at rest
     st.lists(st.floats(-0.8, 0.8), min_size=3, max_size=3),
     st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
     st.lists(st.floats(-0.8, 0.8), min_size=3, max_size=3),
@@ -54,11 +59,18 @@ def test_conical_pendulum_radius_and_period() -> None:
 def test_energy_is_conserved_from_random_states(tilt, azimuth, spin, bryant, omega) -> None:
     """Static boom, constant rope, no air forces: relative energy drift < 1e-8 over 20 s."""
     rho = CRANE.start_pose[3]
-    s = rho * np.array([math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), -math.cos(tilt)])
+    s = rho * np.array(
+        [math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), -math.cos(tilt)]
+    )
     v = np.cross(np.asarray(spin), s)  # tangent to the rope sphere
     res = simulate(
-        duration=20.0, relative_wind=False, initial_offset=s, initial_velocity=v,
-        initial_bryant=bryant, initial_omega=omega, sample_dt=0.5,
+        duration=20.0,
+        relative_wind=False,
+        initial_offset=s,
+        initial_velocity=v,
+        initial_bryant=bryant,
+        initial_omega=omega,
+        sample_dt=0.5,
     )
     assert res.failure is None
     drift = np.abs(res.energy - res.energy[0]).max() / abs(res.energy[0])
@@ -119,16 +131,24 @@ def test_static_wind_deflection_of_a_point_mass() -> None:
     for speed, direction in ((20.0, 0.0), (12.0, 1.0)):
         force = _drag(load.width * load.height if direction == 0.0 else 0.0, speed)
         if direction != 0.0:  # the upright box seen from an oblique horizontal direction
-            force = _drag(load.width * load.height * abs(math.cos(direction)) + load.length * load.height * abs(math.sin(direction)), speed)
+            force = _drag(
+                load.width * load.height * abs(math.cos(direction))
+                + load.length * load.height * abs(math.sin(direction)),
+                speed,
+            )
         alpha = math.atan2(force, load.mass * G)
         rho = START[3]
-        s = rho * np.array([math.sin(alpha) * math.cos(direction), math.sin(alpha) * math.sin(direction), -math.cos(alpha)])
+        s = rho * np.array(
+            [math.sin(alpha) * math.cos(direction), math.sin(alpha) * math.sin(direction), -math.cos(alpha)]
+        )
         res = simulate(duration=20.0, load=load, wind_speed=speed, wind_direction=direction, initial_offset=s)
         assert np.abs(res.attachment - res.attachment[0]).max() < 1e-8
         np.testing.assert_allclose(np.tan(res.sway_angle), force / (load.mass * G), rtol=1e-6)
         np.testing.assert_allclose(np.linalg.norm(res.wind_force, axis=1), force, rtol=1e-6)
         # starting straight down it swings about that equilibrium instead of staying put
-        swing = simulate(duration=20.0, load=load, wind_speed=speed, wind_direction=direction, relative_wind=False)
+        swing = simulate(
+            duration=20.0, load=load, wind_speed=speed, wind_direction=direction, relative_wind=False
+        )
         assert swing.sway_angle.max() == pytest.approx(2 * alpha, rel=0.02)
 
 
@@ -143,7 +163,9 @@ def test_static_wind_deflection_of_the_box_tilts_it_and_changes_its_area() -> No
     s = START[3] * np.array([math.sin(alpha), 0.0, -math.cos(alpha)])
     res = simulate(duration=10.0, wind_speed=speed, initial_offset=s, initial_bryant=(0.0, -alpha, 0.0))
     assert np.abs(res.com - res.com[0]).max() < 1e-7
-    assert res.effective_area[0] == pytest.approx(b * c * math.cos(alpha) + a * b * math.sin(alpha), rel=1e-12)
+    assert res.effective_area[0] == pytest.approx(
+        b * c * math.cos(alpha) + a * b * math.sin(alpha), rel=1e-12
+    )
     assert res.effective_area[0] > b * c  # the tilt shows the wind some of the top face
 
 
@@ -155,8 +177,15 @@ def test_newton_euler_hold_along_the_solution() -> None:
     controls = np.tile([0.5, 0.3, -0.4, 0.6], (20, 1))  # a moving boom too
     dt = 1e-3
     res = simulate(
-        controls, duration=2.0, wind_speed=20.0, wind_direction=0.7, initial_offset=case.offset,
-        initial_velocity=case.velocity, initial_bryant=(0.2, -0.1, 0.3), initial_omega=(0.2, 0.1, -0.3), sample_dt=dt,
+        controls,
+        duration=2.0,
+        wind_speed=20.0,
+        wind_direction=0.7,
+        initial_offset=case.offset,
+        initial_velocity=case.velocity,
+        initial_bryant=(0.2, -0.1, 0.3),
+        initial_omega=(0.2, 0.1, -0.3),
+        sample_dt=dt,
     )
     n = (res.attachment - res.tip) / res.joints[:, 3:4]
     # central differences must not straddle a control-period boundary, where the boom's acceleration jumps
@@ -165,7 +194,9 @@ def test_newton_euler_hold_along_the_solution() -> None:
     acc = ((res.com_velocity[2:] - res.com_velocity[:-2]) / (2 * dt))[smooth]
     force = -res.tension[:, None] * n + load.mass * np.array([0, 0, -G]) + res.wind_force
     np.testing.assert_allclose(acc, force[1:-1][smooth] / load.mass, atol=1e-4)
-    inertia = np.array([bryant_to_matrix(*e) @ np.diag(load.inertia) @ bryant_to_matrix(*e).T for e in res.bryant])
+    inertia = np.array(
+        [bryant_to_matrix(*e) @ np.diag(load.inertia) @ bryant_to_matrix(*e).T for e in res.bryant]
+    )
     ang_mom = np.einsum("nij,nj->ni", inertia, res.omega)
     torque = np.cross(res.attachment - res.com, -res.tension[:, None] * n)
     d_ang_mom = ((ang_mom[2:] - ang_mom[:-2]) / (2 * dt))[smooth]
@@ -208,7 +239,9 @@ def test_slack_rope_is_detected_by_both_integrators() -> None:
     n = 10
     zeros = np.zeros((n, 4))
     starts = np.tile(START, (n + 1, 1))
-    sol = integrate_accurate(y, starts, zeros, zeros, np.tile(wind, (n, 1)), model, 0.1, np.arange(n + 1) * 0.1)
+    sol = integrate_accurate(
+        y, starts, zeros, zeros, np.tile(wind, (n, 1)), model, 0.1, np.arange(n + 1) * 0.1
+    )
     assert sol.failure == FAIL_SLACK and sol.failure_time == pytest.approx(t_slack, abs=1e-4)
     k, aux = np.empty((5, STATE_SIZE)), np.empty(AUX_SIZE)
     yy = y.copy()
@@ -230,7 +263,10 @@ def test_a_rope_swung_near_the_horizontal_stops_the_run() -> None:
     with pytest.warns(RuntimeWarning, match="sway_limit"):
         # a point mass (h = 0) thrown at 12 m/s: v² > 2gρ, so the rope reaches the horizontal still taut
         res = simulate(
-            duration=10.0, load=LoadParams(attach_height=0.0), relative_wind=False, initial_velocity=(12.0, 0.0, 0.0)
+            duration=10.0,
+            load=LoadParams(attach_height=0.0),
+            relative_wind=False,
+            initial_velocity=(12.0, 0.0, 0.0),
         )
     assert res.failure == "sway_limit" and 0 < res.failure_time < 2.0
     assert res.t[-1] < res.failure_time and np.all(np.isfinite(res.com))
@@ -239,7 +275,10 @@ def test_a_rope_swung_near_the_horizontal_stops_the_run() -> None:
     assert np.ptp(res.energy) / res.energy[0] < 1e-8
     with pytest.warns(RuntimeWarning, match="sway_limit"):
         fast = simulate(
-            duration=10.0, load=LoadParams(attach_height=0.0), relative_wind=False, initial_velocity=(12.0, 0.0, 0.0),
+            duration=10.0,
+            load=LoadParams(attach_height=0.0),
+            relative_wind=False,
+            initial_velocity=(12.0, 0.0, 0.0),
             method="rk4",
         )
     assert fast.failure == "sway_limit" and abs(fast.failure_time - res.failure_time) <= 0.1 + 1e-9

@@ -18,7 +18,9 @@ from crane_env.envs.episode import LOAD_RANGES
 CALM = {"wind_speed": 0.0, "turbulence_intensity": 0.0, "gusts": False}
 
 
-def _rollout(env: gym.Env, seed: int, steps: int, action_seed: int = 0) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+def _rollout(
+    env: gym.Env, seed: int, steps: int, action_seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, list[dict]]:
     obs, info = env.reset(seed=seed)
     rng = np.random.default_rng(action_seed)
     all_obs, rewards, infos = [obs], [], [info]
@@ -138,9 +140,24 @@ def test_info_and_observation_agree() -> None:
     for _ in range(50):
         obs, reward, _, _, info = env.step(np.array([1.0, 0.0, 0.0, 0.0], np.float32))
     keys = {
-        "time", "joints", "joint_velocities", "tip", "attachment", "load_com", "load_velocity", "bryant", "omega",
-        "sway_angle", "cable_tension", "wind_velocity", "wind_force", "effective_area", "target", "position_error",
-        "reward_terms", "failure",
+        "time",
+        "joints",
+        "joint_velocities",
+        "tip",
+        "attachment",
+        "load_com",
+        "load_velocity",
+        "bryant",
+        "omega",
+        "sway_angle",
+        "cable_tension",
+        "wind_velocity",
+        "wind_force",
+        "effective_area",
+        "target",
+        "position_error",
+        "reward_terms",
+        "failure",
     }
     assert keys <= set(info)
     assert info["time"] == pytest.approx(5.0)
@@ -152,7 +169,9 @@ def test_info_and_observation_agree() -> None:
     d = info["position_error"]
     assert info["reward_terms"]["precision"] == pytest.approx(-(1 - math.exp(-((d / 0.25) ** 2))))
     assert info["reward_terms"]["failure"] == 0.0
-    np.testing.assert_allclose(np.linalg.norm(info["attachment"] - info["tip"]), info["joints"][3], rtol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(info["attachment"] - info["tip"]), info["joints"][3], rtol=1e-12
+    )
     assert info["cable_tension"] > 0 and info["failure"] is None
     # obs carries the anemometer reading; the wind at the tip and at the load are the same air without shear
     np.testing.assert_allclose(obs[32:34], info["anemometer"][:2], rtol=1e-6)
@@ -184,10 +203,12 @@ def test_the_env_steps_the_same_wind_process_as_sample_wind_series() -> None:
     assert np.array_equal(np.array(anemometer), expected)
     assert np.std(np.array(winds)[:, 2]) > 0.1  # turbulence is on
 
-    no_gusts = wind_series(wind_parameters(WindParams(**{**params.__dict__, "gusts": False}), 0.1), ep.streams.copy(), 900)
+    no_gusts = wind_series(
+        wind_parameters(WindParams(**{**params.__dict__, "gusts": False}), 0.1), ep.streams.copy(), 900
+    )
     c, s = math.cos(params.mean_direction), math.sin(params.mean_direction)
-    along = lambda w: w[:, 0] * c + w[:, 1] * s  # noqa: E731
-    cross = lambda w: -w[:, 0] * s + w[:, 1] * c  # noqa: E731
+    along = lambda w: w[:, 0] * c + w[:, 1] * s
+    cross = lambda w: -w[:, 0] * s + w[:, 1] * c
     assert np.abs(along(expected) - along(no_gusts)).max() > 1.0  # this episode has a gust
     np.testing.assert_allclose(cross(no_gusts), cross(expected), atol=1e-12)
     np.testing.assert_array_equal(no_gusts[:, 2], expected[:, 2])
@@ -310,7 +331,9 @@ def test_randomized_load() -> None:
 
 
 def test_fixed_area_and_absolute_wind_options() -> None:
-    env = CraneWindEnv(effective_area="fixed", wind_speed=10.0, wind_direction=0.0, turbulence_intensity=0.0, gusts=False)
+    env = CraneWindEnv(
+        effective_area="fixed", wind_speed=10.0, wind_direction=0.0, turbulence_intensity=0.0, gusts=False
+    )
     env.reset(seed=0)
     for _ in range(30):
         _, _, _, _, info = env.step(np.array([1.0, 0, 0, 0], np.float32))

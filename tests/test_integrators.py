@@ -13,7 +13,8 @@ from crane_env import paper_cycle, simulate
 def cycle_runs() -> dict[str, object]:
     controls = paper_cycle()
     return {
-        m: simulate(controls, duration=90.0, wind_speed=20.0, wind_direction=0.0, method=m) for m in ("accurate", "rk4", "dp5")
+        m: simulate(controls, duration=90.0, wind_speed=20.0, wind_direction=0.0, method=m)
+        for m in ("accurate", "rk4", "dp5")
     }
 
 
@@ -41,7 +42,9 @@ def test_dp5_matches_the_accurate_solver_with_one_step_per_period(cycle_runs) ->
     coarse_rk4 = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, method="rk4", substeps=1)
     assert np.linalg.norm(acc.com - coarse_rk4.com, axis=1).max() > 5 * err.max()
     # halving the step shrinks the error by about 2^5 where the truncation error dominates
-    fine = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="dp5", substeps=2)
+    fine = simulate(
+        paper_cycle(), duration=90.0, wind_speed=20.0, wind_direction=0.0, method="dp5", substeps=2
+    )
     assert np.linalg.norm(acc.com - fine.com, axis=1).max() < err.max() / 8
 
 
@@ -55,7 +58,10 @@ def test_dp5_leaves_the_end_of_period_evaluation_in_aux() -> None:
     y = plan.y0.copy()
     k, aux = np.zeros((DP5_SCRATCH_ROWS, STATE_SIZE)), np.zeros(AUX_SIZE)
     for p in range(200):  # into the slewing, where the tip accelerates
-        assert dp5_period(y, plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, plan.dt, 1, k, aux) == 0
+        assert (
+            dp5_period(y, plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, plan.dt, 1, k, aux)
+            == 0
+        )
     dy, fresh = np.zeros(STATE_SIZE), np.zeros(AUX_SIZE)
     p = 199
     rhs(plan.dt, y, plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, dy, fresh)

@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("matplotlib")
 pytest.importorskip("tqdm")
 
-from crane_env import LoadParams, paper  # noqa: E402
+from crane_env import LoadParams, paper
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 RHO_AIR, G = 1.225, 9.81
@@ -56,7 +56,9 @@ def test_every_figure_is_a_real_png(reproduction: tuple[Path, dict]) -> None:
 def test_csv_has_one_row_per_run(csv_rows: list[dict], reproduction: tuple[Path, dict]) -> None:
     _, result = reproduction
     assert len(csv_rows) == len(result["rows"]) == 20
-    by_scenario = {s: [r for r in csv_rows if r["scenario"] == s] for s in ("planar", "rotational", "spatial")}
+    by_scenario = {
+        s: [r for r in csv_rows if r["scenario"] == s] for s in ("planar", "rotational", "spatial")
+    }
     for rows in by_scenario.values():
         # one shared no-wind run, then 10/20 m/s with both area modes, absolute wind toward +x
         assert [(r["wind_speed_m_s"], r["area_mode"]) for r in rows] == [
@@ -94,14 +96,20 @@ def test_still_air_drag_of_the_moving_load_is_small(csv_rows: list[dict]) -> Non
     still = _num(cycle[("0", "none")], "max_wind_force_N")
     assert 0.0 < still < 0.2 * _num(cycle[("10", "+x")], "max_wind_force_N")
     for direction in ("+x", "+y"):
-        assert _num(cycle[("20", direction)], "max_wind_force_N") > _num(cycle[("10", direction)], "max_wind_force_N")
+        assert _num(cycle[("20", direction)], "max_wind_force_N") > _num(
+            cycle[("10", direction)], "max_wind_force_N"
+        )
 
 
 def test_fixed_area_force_scales_with_the_square_of_the_speed(csv_rows: list[dict]) -> None:
     load = LoadParams()
     area0 = load.width * load.height  # the wind toward +x sees the b×c face of the unrotated box
     for scenario in ("planar", "rotational", "spatial"):
-        fixed = {r["wind_speed_m_s"]: r for r in csv_rows if r["scenario"] == scenario and r["area_mode"] == "fixed"}
+        fixed = {
+            r["wind_speed_m_s"]: r
+            for r in csv_rows
+            if r["scenario"] == scenario and r["area_mode"] == "fixed"
+        }
         f10, f20 = _num(fixed["10"], "max_wind_force_N"), _num(fixed["20"], "max_wind_force_N")
         assert f20 / f10 == pytest.approx(4.0, rel=0.2)
         assert f10 == pytest.approx(0.5 * RHO_AIR * load.drag_coefficient * area0 * 10.0**2, rel=1e-4)
@@ -150,7 +158,9 @@ def test_markdown_reports_the_computed_numbers(reproduction: tuple[Path, dict]) 
     text = (out / "summary.md").read_text(encoding="utf-8")
     assert "## Paper's stated wind-force differences" in text
     for d in result["force_differences"]:
-        assert f"| {d['variant']} | {d['wind_speed_m_s']:g} | {d['paper_N']:.0f} | {d['ours_N']:.1f} |" in text
+        assert (
+            f"| {d['variant']} | {d['wind_speed_m_s']:g} | {d['paper_N']:.0f} | {d['ours_N']:.1f} |" in text
+        )
     for name in paper.expected_figures():
         assert f"`{name}`" in text
     assert text.count("| work_cycle |") == 5
@@ -179,7 +189,9 @@ def test_box_vertices() -> None:
     np.testing.assert_allclose(rotated.mean(axis=0), com)
     # rigid: the edge lengths of the faces are preserved
     for i, j in itertools.combinations(range(8), 2):
-        np.testing.assert_allclose(np.linalg.norm(rotated[i] - rotated[j]), np.linalg.norm(verts[i] - verts[j]))
+        np.testing.assert_allclose(
+            np.linalg.norm(rotated[i] - rotated[j]), np.linalg.norm(verts[i] - verts[j])
+        )
 
 
 def test_parser() -> None:

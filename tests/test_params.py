@@ -18,7 +18,12 @@ def test_defaults_are_the_model_table() -> None:
     assert (crane.boom_foot_offset, crane.boom_foot_height) == (1.0, 2.5)
     assert crane.start_pose == pytest.approx((0.0, 10.0, math.radians(60), 5.0))
     assert crane.max_speeds == (0.18, 0.18, 0.036, 0.27)
-    assert (crane.ramp_time, crane.control_period, crane.air_density, crane.gravity) == (0.5, 0.1, 1.225, 9.81)
+    assert (crane.ramp_time, crane.control_period, crane.air_density, crane.gravity) == (
+        0.5,
+        0.1,
+        1.225,
+        9.81,
+    )
     np.testing.assert_allclose(crane.max_accelerations, np.array([0.36, 0.36, 0.072, 0.54]))
     np.testing.assert_allclose(load.inertia, 7000 / 12 * np.array([6.25, 16.25, 14.5]))
 

@@ -13,7 +13,13 @@ def test_splitmix64_reference_words() -> None:
     # the published output of splitmix64.c for the seed 1234567
     state = np.array([1234567], dtype=np.uint64)
     words = [int(next_word(state, 0)) for _ in range(5)]
-    assert words == [6457827717110365317, 3203168211198807973, 9817491932198370423, 4593380528125082431, 16408922859458223821]
+    assert words == [
+        6457827717110365317,
+        3203168211198807973,
+        9817491932198370423,
+        4593380528125082431,
+        16408922859458223821,
+    ]
 
 
 def test_streams_are_independent_words_of_one_array() -> None:

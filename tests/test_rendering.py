@@ -13,7 +13,7 @@ import pytest
 
 pygame = pytest.importorskip("pygame")
 
-from crane_env.rendering import LOAD_COLOR, CraneRenderer, RenderFrame, demo_frame  # noqa: E402
+from crane_env.rendering import LOAD_COLOR, CraneRenderer, RenderFrame, demo_frame
 
 W, H = 600, 400
 
@@ -113,8 +113,17 @@ def test_load_drawn_at_its_projection(renderer):
 
 def test_projection_is_a_fixed_camera(renderer):
     # the origin and the scene limits are in view, and the projection does not change between frames
-    pts = np.array([[0.0, 0.0, 0.0], [22.0, 0.0, 0.0], [-22.0, 0.0, 0.0], [0.0, 22.0, 0.0], [0.0, -22.0, 0.0],
-                    [0.0, 0.0, 20.0], [15.0, 0.0, 15.0]])
+    pts = np.array(
+        [
+            [0.0, 0.0, 0.0],
+            [22.0, 0.0, 0.0],
+            [-22.0, 0.0, 0.0],
+            [0.0, 22.0, 0.0],
+            [0.0, -22.0, 0.0],
+            [0.0, 0.0, 20.0],
+            [15.0, 0.0, 15.0],
+        ]
+    )
     before = renderer.project(pts)
     assert ((before[:, 0] >= 0) & (before[:, 0] < W) & (before[:, 1] >= 0) & (before[:, 1] < H)).all()
     renderer.render(demo_frame(slew=2.0))

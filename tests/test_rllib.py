@@ -13,9 +13,23 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_rllib_ppo_trains_through_the_vector_entry_point(tmp_path: Path) -> None:
     out = tmp_path / "rllib"
     res = subprocess.run(
-        [sys.executable, "-m", "agents.rllib_ppo", "--iterations", "2", "--num-envs", "16", "--rollout", "32",
-         "--out", str(out)],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "agents.rllib_ppo",
+            "--iterations",
+            "2",
+            "--num-envs",
+            "16",
+            "--rollout",
+            "32",
+            "--out",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     record = json.loads((out / "history.json").read_text())

@@ -33,7 +33,10 @@ def test_bryant_convention_is_rx_ry_rz() -> None:
     # a pure ϑ about body y maps body x to (cos ϑ, 0, −sin ϑ)
     r = bryant_to_matrix(0.0, 0.3, 0.0)
     np.testing.assert_allclose(r[:, 0], [np.cos(0.3), 0.0, -np.sin(0.3)])
-    np.testing.assert_allclose(bryant_to_matrix(0.2, 0.3, 0.4), bryant_to_matrix(0.2, 0, 0) @ bryant_to_matrix(0, 0.3, 0) @ bryant_to_matrix(0, 0, 0.4))
+    np.testing.assert_allclose(
+        bryant_to_matrix(0.2, 0.3, 0.4),
+        bryant_to_matrix(0.2, 0, 0) @ bryant_to_matrix(0, 0.3, 0) @ bryant_to_matrix(0, 0, 0.4),
+    )
 
 
 @settings(max_examples=60, deadline=None)
@@ -49,7 +52,9 @@ def test_round_trips(psi: float, theta: float, phi: float) -> None:
 
 @settings(max_examples=40, deadline=None)
 @given(angle, tilt, angle, st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2))
-def test_eq1_body_omega_matches_rotation_rate(psi: float, th: float, ph: float, d1: float, d2: float, d3: float) -> None:
+def test_eq1_body_omega_matches_rotation_rate(
+    psi: float, th: float, ph: float, d1: float, d2: float, d3: float
+) -> None:
     """ω_body from the paper's eq. (1) equals vee(Rᵀ·Ṙ), with Ṙ by central differences."""
     eps = 1e-6
     angles, rates = np.array([psi, th, ph]), np.array([d1, d2, d3])
@@ -62,7 +67,9 @@ def test_eq1_body_omega_matches_rotation_rate(psi: float, th: float, ph: float, 
 
 @settings(max_examples=40, deadline=None)
 @given(angle, tilt, angle, st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2))
-def test_quaternion_derivative_is_world_angular_velocity(psi: float, th: float, ph: float, wx: float, wy: float, wz: float) -> None:
+def test_quaternion_derivative_is_world_angular_velocity(
+    psi: float, th: float, ph: float, wx: float, wy: float, wz: float
+) -> None:
     """d/dt R(q(t)) = [ω]×·R for q̇ from quat_derivative with a world-frame ω."""
     q = matrix_to_quat(bryant_to_matrix(psi, th, ph))
     w = np.array([wx, wy, wz])

@@ -8,7 +8,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import crane_env
 from agents.replay import ReplayAgent
 from agents.shaping import (
     OnlineShaper,
@@ -85,8 +84,12 @@ def test_zvd_is_more_robust_than_zv_to_a_ten_percent_frequency_error() -> None:
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"period": 0.0}, "period"), ({"period": math.nan}, "period"), ({"period": 1.0, "damping": 1.0}, "damping"),
-     ({"period": 1.0, "damping": -0.1}, "damping")],
+    [
+        ({"period": 0.0}, "period"),
+        ({"period": math.nan}, "period"),
+        ({"period": 1.0, "damping": 1.0}, "damping"),
+        ({"period": 1.0, "damping": -0.1}, "damping"),
+    ],
 )
 def test_bad_shaper_arguments_raise_naming_the_field(kwargs: dict, field: str) -> None:
     for fn in (zv_impulses, zvd_impulses):
@@ -122,9 +125,13 @@ def test_pendulum_period_without_offset_is_the_simple_pendulum() -> None:
     for rope in (1.0, 5.0, 20.0):
         simple = 2 * math.pi * math.sqrt(rope / 9.81)
         for plane in ("radial", "tangential"):
-            assert pendulum_period(rope, LoadParams(attach_height=0.0), plane=plane) == pytest.approx(simple, rel=1e-14)
+            assert pendulum_period(rope, LoadParams(attach_height=0.0), plane=plane) == pytest.approx(
+                simple, rel=1e-14
+            )
             # continuous in h: a tiny offset is the rope mode, not the (then very slow) rocking of the box
-            assert pendulum_period(rope, LoadParams(attach_height=1e-4), plane=plane) == pytest.approx(simple, rel=1e-3)
+            assert pendulum_period(rope, LoadParams(attach_height=1e-4), plane=plane) == pytest.approx(
+                simple, rel=1e-3
+            )
     assert pendulum_period(3.0, LoadParams(attach_height=0.0), gravity=1.62) == pytest.approx(
         2 * math.pi * math.sqrt(3.0 / 1.62), rel=1e-14
     )
@@ -177,7 +184,9 @@ def _shaped(kind: str, u: np.ndarray, period: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize("kind", ["zv", "zvd"])
-def test_a_shaped_step_leaves_under_5_percent_of_the_unshaped_residual_on_the_linear_pendulum(kind: str) -> None:
+def test_a_shaped_step_leaves_under_5_percent_of_the_unshaped_residual_on_the_linear_pendulum(
+    kind: str,
+) -> None:
     period = pendulum_period(5.0, LoadParams())  # 5.025 s, the start pose's radial sway
     omega = 2 * math.pi / period
     n_total = 300  # 30 s: the shaped move (≤ 12.6 + 5.0 s) and the drive's stop fit well inside
@@ -267,7 +276,10 @@ def _residual_sway(infos: list[dict]) -> float:
 
 @pytest.fixture(scope="module")
 def calm_episodes() -> dict[str, tuple[list[dict], np.ndarray]]:
-    return {agent.name: _episode(agent) for agent in (ReplayAgent(), ShapedReplayAgent("zv"), ShapedReplayAgent("zvd"))}
+    return {
+        agent.name: _episode(agent)
+        for agent in (ReplayAgent(), ShapedReplayAgent("zv"), ShapedReplayAgent("zvd"))
+    }
 
 
 def test_shaped_cycles_run_to_completion_and_end_on_the_commanded_pose(calm_episodes) -> None:

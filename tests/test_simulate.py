@@ -14,7 +14,16 @@ from crane_env import CraneParams, LoadParams, paper_cycle, simulate
 def test_result_arrays_are_sampled_from_zero_to_duration() -> None:
     res = simulate(duration=2.0, sample_dt=0.25)
     np.testing.assert_allclose(res.t, np.arange(9) * 0.25)
-    for name in ("com", "attachment", "tip", "bryant", "omega", "wind_force", "attachment_velocity", "com_velocity"):
+    for name in (
+        "com",
+        "attachment",
+        "tip",
+        "bryant",
+        "omega",
+        "wind_force",
+        "attachment_velocity",
+        "com_velocity",
+    ):
         assert getattr(res, name).shape == (9, 3), name
     for name in ("tension", "effective_area", "sway_angle", "energy"):
         assert getattr(res, name).shape == (9,), name
@@ -45,7 +54,13 @@ def test_wind_direction_and_absolute_vs_relative() -> None:
 
 def test_fixed_area_keeps_the_initial_area() -> None:
     case = crane_env.PAPER_PENDULUMS["spatial"]
-    kw = dict(duration=5.0, wind_speed=10.0, relative_wind=False, initial_offset=case.offset, initial_velocity=case.velocity)
+    kw = dict(
+        duration=5.0,
+        wind_speed=10.0,
+        relative_wind=False,
+        initial_offset=case.offset,
+        initial_velocity=case.velocity,
+    )
     fixed = simulate(fixed_area=True, **kw)
     variable = simulate(**kw)
     load = LoadParams()
@@ -55,8 +70,11 @@ def test_fixed_area_keeps_the_initial_area() -> None:
 
 def test_initial_state_is_what_was_asked() -> None:
     res = simulate(
-        duration=1.0, initial_offset=(1.0, 0.0, -4.89898), initial_velocity=(0.0, 2.83016, 0.0),
-        initial_bryant=(0.1, 0.2, 0.3), initial_omega=(0.0, 0.0, 0.5),
+        duration=1.0,
+        initial_offset=(1.0, 0.0, -4.89898),
+        initial_velocity=(0.0, 2.83016, 0.0),
+        initial_bryant=(0.1, 0.2, 0.3),
+        initial_omega=(0.0, 0.0, 0.5),
     )
     np.testing.assert_allclose(res.attachment[0] - res.tip[0], [1.0, 0.0, -4.89898], atol=1e-5)
     np.testing.assert_allclose(res.attachment_velocity[0], [0.0, 2.83016, 0.0], atol=1e-12)
@@ -81,7 +99,10 @@ def test_initial_state_is_what_was_asked() -> None:
         ({"duration": 1.0, "initial_offset": (0.0, 0.0, -4.0)}, "initial_offset"),
         ({"duration": 1.0, "initial_offset": (0.0, 0.0, 5.0)}, "initial_offset"),
         ({"duration": 1.0, "initial_offset": (1.0, 0.0)}, "initial_offset"),
-        ({"duration": 1.0, "initial_offset": (0.5, 0.0, -4.97494), "initial_velocity": (0.1, 0.0, 0.0)}, "initial_velocity"),
+        (
+            {"duration": 1.0, "initial_offset": (0.5, 0.0, -4.97494), "initial_velocity": (0.1, 0.0, 0.0)},
+            "initial_velocity",
+        ),
         ({"duration": 1.0, "initial_velocity": (0.0, 0.0, 0.3)}, "initial_velocity"),
         ({"duration": 1.0, "initial_bryant": (0.0, float("nan"), 0.0)}, "initial_bryant"),
         ({"duration": 1.0, "initial_omega": (0.0, 0.0)}, "initial_omega"),

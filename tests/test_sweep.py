@@ -50,8 +50,15 @@ def test_bad_sweep_files_raise_naming_the_key(tmp_path: Path, change: dict, fiel
 
 def test_trial_parameters_become_train_py_options() -> None:
     spec = load_sweep(SMOKE)
-    params = {"algo": "sac", "seed": 3, "wind_speed": [0.0, 10.0], "randomize_load": True, "gamma": 0.99,
-              "_train": spec["train"], "_benchmark": spec["benchmark"]}
+    params = {
+        "algo": "sac",
+        "seed": 3,
+        "wind_speed": [0.0, 10.0],
+        "randomize_load": True,
+        "gamma": 0.99,
+        "_train": spec["train"],
+        "_benchmark": spec["benchmark"],
+    }
     argv = train_argv(params, Path("/tmp/run"))
     assert "--no-progress" in argv
     argv.remove("--no-progress")
@@ -59,14 +66,23 @@ def test_trial_parameters_become_train_py_options() -> None:
     assert opts["--algo"] == "sac" and opts["--seed"] == "3" and opts["--timesteps"] == "512"
     assert opts["--config"] == str(ROOT / "agents/hyperparams/sac.yml")  # resolved against the repo
     override = json.loads(opts["--override"])
-    assert override["env_kwargs"] == override["eval_env_kwargs"] == {"wind_speed": [0.0, 10.0], "randomize_load": True}
-    assert override["gamma"] == 0.99 and override["learning_starts"] == 100  # a parameter and the per-algo override
+    assert (
+        override["env_kwargs"]
+        == override["eval_env_kwargs"]
+        == {"wind_speed": [0.0, 10.0], "randomize_load": True}
+    )
+    assert (
+        override["gamma"] == 0.99 and override["learning_starts"] == 100
+    )  # a parameter and the per-algo override
 
 
 def _sweep(out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "agents.sweep", "--config", str(SMOKE), "--out", str(out), *extra],
-        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
         env={**os.environ, "RAY_DEDUP_LOGS": "0"},
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # not inherited as ignored
     )
@@ -113,10 +129,16 @@ def test_random_search_space(tmp_path: Path) -> None:
     from agents.sweep import param_space
 
     spec = yaml.safe_load(SMOKE.read_text())
-    spec.update(search="random", num_samples=4, parameters={
-        "algo": ["ppo", "sac"], "seed": {"randint": [0, 100]}, "learning_rate": {"loguniform": [1e-5, 1e-3]},
-        "gamma": {"uniform": [0.98, 0.999]},
-    })
+    spec.update(
+        search="random",
+        num_samples=4,
+        parameters={
+            "algo": ["ppo", "sac"],
+            "seed": {"randint": [0, 100]},
+            "learning_rate": {"loguniform": [1e-5, 1e-3]},
+            "gamma": {"uniform": [0.98, 0.999]},
+        },
+    )
     space = param_space(load_sweep(_write(tmp_path, spec)))
     assert isinstance(space["algo"], Categorical) and space["algo"].categories == ["ppo", "sac"]
     assert isinstance(space["seed"], Integer) and (space["seed"].lower, space["seed"].upper) == (0, 100)

@@ -26,7 +26,10 @@ def _default_sigint() -> None:
 def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, str(ROOT / "train.py"), *args, "--no-progress"],
-        cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
     )
 
 
@@ -45,8 +48,25 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
     out = tmp_path / algo
     extra = ["--config", str(tiny_sac_config)] if algo == "sac" else []
     steps = "512" if algo == "ppo" else "300"
-    res = _run("--algo", algo, "--timesteps", steps, "--n-envs", "2", "--seed", "1", "--out", str(out),
-               "--eval-freq", "256", "--eval-episodes", "1", "--checkpoint-freq", "256", *extra)
+    res = _run(
+        "--algo",
+        algo,
+        "--timesteps",
+        steps,
+        "--n-envs",
+        "2",
+        "--seed",
+        "1",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "256",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "256",
+        *extra,
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     for name in ("final_model.zip", "vecnormalize.pkl", "run.json", "best_model.zip", "evaluations.npz"):
         assert (out / name).exists(), name
@@ -62,8 +82,24 @@ def test_same_seed_same_model(tmp_path: Path) -> None:
     runs = []
     for k in range(2):
         out = tmp_path / f"r{k}"
-        res = _run("--algo", "ppo", "--timesteps", "512", "--n-envs", "2", "--seed", "3", "--out", str(out),
-                   "--eval-freq", "100000", "--eval-episodes", "1", "--checkpoint-freq", "100000")
+        res = _run(
+            "--algo",
+            "ppo",
+            "--timesteps",
+            "512",
+            "--n-envs",
+            "2",
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--eval-freq",
+            "100000",
+            "--eval-episodes",
+            "1",
+            "--checkpoint-freq",
+            "100000",
+        )
         assert res.returncode == 0, res.stderr[-2000:]
         runs.append(agents.load_agent(out / "final_model.zip"))
     obs = np.linspace(-1, 1, 34).astype(np.float32)
@@ -72,12 +108,31 @@ def test_same_seed_same_model(tmp_path: Path) -> None:
 
 def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--timesteps", "10000000", "--n-envs", "2",
-           "--seed", "0", "--out", str(out), "--eval-freq", "1000000", "--eval-episodes", "1",
-           "--checkpoint-freq", "1000000", "--no-progress"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        "--algo",
+        "ppo",
+        "--timesteps",
+        "10000000",
+        "--n-envs",
+        "2",
+        "--seed",
+        "0",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "1000000",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "1000000",
+        "--no-progress",
+    ]
     # a child of a background job inherits an ignored SIGINT, which Python then leaves ignored
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint
+    )
     deadline = time.time() + 120
     while time.time() < deadline and not (out / "run.json").exists():
         time.sleep(0.5)
@@ -89,8 +144,25 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     assert len(ckpts) == 1 and "interrupted" in stdout
     done = int(ckpts[0].stem.split("_")[-2])
     assert done > 0
-    res = _run("--algo", "ppo", "--timesteps", str(done + 1024), "--n-envs", "2", "--seed", "0", "--out", str(out),
-               "--eval-freq", "1000000", "--eval-episodes", "1", "--checkpoint-freq", "1000000", "--resume")
+    res = _run(
+        "--algo",
+        "ppo",
+        "--timesteps",
+        str(done + 1024),
+        "--n-envs",
+        "2",
+        "--seed",
+        "0",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "1000000",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "1000000",
+        "--resume",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     assert f"resuming from rl_model_{done}_steps.zip" in res.stdout
     meta = json.loads((out / "run.json").read_text())
@@ -101,9 +173,24 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
 def test_residual_run_acts_as_reference_plus_policy(tmp_path: Path) -> None:
     """A residual config trains a correction; load_agent returns reference + scale · policy."""
     out = tmp_path / "residual"
-    res = _run("--config", str(ROOT / "agents/hyperparams/ppo_residual.yml"), "--timesteps", "512", "--n-envs", "2",
-               "--seed", "0", "--out", str(out), "--eval-freq", "100000", "--eval-episodes", "1",
-               "--checkpoint-freq", "100000")
+    res = _run(
+        "--config",
+        str(ROOT / "agents/hyperparams/ppo_residual.yml"),
+        "--timesteps",
+        "512",
+        "--n-envs",
+        "2",
+        "--seed",
+        "0",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "100000",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "100000",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     agent = agents.load_agent(out)
     assert "residual on direct_zv" in agent.name
@@ -122,9 +209,15 @@ def test_learning_curve_plot(tmp_path: Path) -> None:
 
     run = tmp_path / "run"
     run.mkdir()
-    np.savez(run / "evaluations.npz", timesteps=np.array([100, 200, 300]), results=np.array([[-3.0, -2.0], [-2.0, -1.0], [-1.0, 0.0]]),
-             ep_lengths=np.ones((3, 2)))
-    (run / "run.json").write_text(json.dumps({"algo": "ppo", "residual": {"reference": "direct_zv", "scale": 0.3}}))
+    np.savez(
+        run / "evaluations.npz",
+        timesteps=np.array([100, 200, 300]),
+        results=np.array([[-3.0, -2.0], [-2.0, -1.0], [-1.0, 0.0]]),
+        ep_lengths=np.ones((3, 2)),
+    )
+    (run / "run.json").write_text(
+        json.dumps({"algo": "ppo", "residual": {"reference": "direct_zv", "scale": 0.3}})
+    )
     out = tmp_path / "lc.png"
     assert plot_main([str(run), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 5000
@@ -138,8 +231,24 @@ def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
     cfg = tmp_path / "frozen.yml"
     cfg.write_text(yaml.safe_dump(hp))
     out = tmp_path / "frozen"
-    res = _run("--config", str(cfg), "--timesteps", "1536", "--n-envs", "2", "--seed", "0", "--out", str(out),
-               "--eval-freq", "512", "--eval-episodes", "2", "--checkpoint-freq", "100000")
+    res = _run(
+        "--config",
+        str(cfg),
+        "--timesteps",
+        "1536",
+        "--n-envs",
+        "2",
+        "--seed",
+        "0",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "512",
+        "--eval-episodes",
+        "2",
+        "--checkpoint-freq",
+        "100000",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     results = np.load(out / "evaluations.npz")["results"]
     assert len(results) >= 2 and np.all(results == results[0])
@@ -150,8 +259,24 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     from agents.select_checkpoint import main as select
 
     run = tmp_path / "run"
-    res = _run("--config", str(ROOT / "agents/hyperparams/ppo_residual.yml"), "--timesteps", "1024", "--n-envs", "2",
-               "--seed", "0", "--out", str(run), "--eval-freq", "100000", "--eval-episodes", "1", "--checkpoint-freq", "512")
+    res = _run(
+        "--config",
+        str(ROOT / "agents/hyperparams/ppo_residual.yml"),
+        "--timesteps",
+        "1024",
+        "--n-envs",
+        "2",
+        "--seed",
+        "0",
+        "--out",
+        str(run),
+        "--eval-freq",
+        "100000",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        "512",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     assert [c[0] for c in candidates(run)] == [512, 1024, 1024]  # two checkpoints and the final model
     shipped = tmp_path / "shipped"
@@ -159,8 +284,10 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     selection = json.loads((shipped / "selection.json").read_text())
     best = selection["best"]
     assert len(selection["scores"]) == 3 and best in selection["scores"]
-    assert all((-best["success_rate"], best["median_settle_time"]) <= (-s["success_rate"], s["median_settle_time"])
-               for s in selection["scores"])
+    assert all(
+        (-best["success_rate"], best["median_settle_time"]) <= (-s["success_rate"], s["median_settle_time"])
+        for s in selection["scores"]
+    )
     agent = agents.load_agent(shipped)
     assert "residual on direct_zv" in agent.name
     import gymnasium as gym
@@ -177,7 +304,9 @@ def test_linear_schedules_decay_to_zero_and_bad_strings_raise() -> None:
     kwargs = train.resolve_schedules({"learning_rate": "lin_3e-4", "clip_range": 0.2, "n_steps": 8})
     lr = kwargs["learning_rate"]
     # SB3 calls schedules with the progress remaining: 1 at the start, 0 at the end
-    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == pytest.approx(0.0)
+    assert (
+        lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == pytest.approx(0.0)
+    )
     assert kwargs["clip_range"] == 0.2 and kwargs["n_steps"] == 8
     with pytest.raises(ValueError, match="learning_rate"):
         train.resolve_schedules({"learning_rate": "exp_3e-4"})

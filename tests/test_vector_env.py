@@ -134,7 +134,9 @@ def test_returned_arrays_are_the_callers_to_keep() -> None:
     for _ in range(3):
         obs, rewards, _, _, info = venv.step(np.full((3, 4), 0.5, np.float32))
         kept.append((obs, obs.copy(), info["load_com"], info["load_com"].copy()))
-        kept.append((rewards, rewards.copy(), info["reward_terms"]["sway"], info["reward_terms"]["sway"].copy()))
+        kept.append(
+            (rewards, rewards.copy(), info["reward_terms"]["sway"], info["reward_terms"]["sway"].copy())
+        )
     venv.reset(seed=1)
     venv.step(np.zeros((3, 4), np.float32))
     for a, a_then, b, b_then in kept:

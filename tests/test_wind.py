@@ -22,7 +22,9 @@ DT = 0.1
 def _components(series: np.ndarray, direction: float) -> np.ndarray:
     """Along-wind, cross-wind and vertical components of a world-frame series."""
     c, s = math.cos(direction), math.sin(direction)
-    return np.column_stack((series[:, 0] * c + series[:, 1] * s, -series[:, 0] * s + series[:, 1] * c, series[:, 2]))
+    return np.column_stack(
+        (series[:, 0] * c + series[:, 1] * s, -series[:, 0] * s + series[:, 1] * c, series[:, 2])
+    )
 
 
 def _acf(x: np.ndarray, lag: int) -> float:

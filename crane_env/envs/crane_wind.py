@@ -9,9 +9,10 @@ import numpy as np
 from gymnasium import spaces
 
 from . import task
-from .episode import Episode, EnvOptions, draw_episode
+from .episode import EnvOptions, Episode, draw_episode
 
 __all__ = ["CraneWindEnv", "info_from_buffer", "observation_space_for", "render_frame"]
+
 
 def observation_space_for(options: EnvOptions) -> spaces.Box:
     """The observation space: float32 of the documented size and bounds (values are never NaN)."""
@@ -71,7 +72,13 @@ def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
     code = int(buf[task.I_FAILURE])
     return RenderFrame(
         slew=phi,
-        boom_foot=np.array([-crane.boom_foot_offset * np.cos(phi), -crane.boom_foot_offset * np.sin(phi), crane.boom_foot_height]),
+        boom_foot=np.array(
+            [
+                -crane.boom_foot_offset * np.cos(phi),
+                -crane.boom_foot_offset * np.sin(phi),
+                crane.boom_foot_height,
+            ]
+        ),
         tip=_vec(buf, task.I_TIP),
         boom_length=float(buf[task.I_JOINTS + 1]),
         attachment=_vec(buf, task.I_ATTACH),
@@ -193,7 +200,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         self.options = EnvOptions.create(**kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space = observation_space_for(self.options)
@@ -202,7 +211,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self._info = np.zeros(task.INFO_LEN)
         self._scratch = np.zeros(task.SCRATCH_LEN)
         self._action = np.zeros(4)
-        self._streams = np.zeros(task.N_STREAMS, dtype=np.uint64)  # the wind's streams, advanced by the kernel
+        self._streams = np.zeros(
+            task.N_STREAMS, dtype=np.uint64
+        )  # the wind's streams, advanced by the kernel
         self._episode: Episode | None = None
         self._done = False
         self._renderer = None
@@ -214,13 +225,17 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             raise RuntimeError("call reset() first")
         return self._episode
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         episode_options = self.options.with_reset_options(options)
         self._episode = draw_episode(self.np_random, episode_options)
         ep = self._episode
         self._streams[:] = ep.streams
-        code = task.reset_one(ep.state, ep.episode, self._streams, self._config, self._obs, self._info, self._scratch)
+        code = task.reset_one(
+            ep.state, ep.episode, self._streams, self._config, self._obs, self._info, self._scratch
+        )
         if code != 0:
             raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
         self._done = False
@@ -232,7 +247,14 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         ep = self.episode
         self._action[:] = np.asarray(action, dtype=np.float64).reshape(4)
         reward, code = task.step_one(
-            ep.state, ep.episode, self._streams, self._config, self._action, self._obs, self._info, self._scratch
+            ep.state,
+            ep.episode,
+            self._streams,
+            self._config,
+            self._action,
+            self._obs,
+            self._info,
+            self._scratch,
         )
         if code == task.BAD_ACTION:
             raise ValueError(f"action: must be finite, got {np.asarray(action).tolist()}")

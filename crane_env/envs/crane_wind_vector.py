@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import task
 from .crane_wind import CraneWindEnv, observation_space_for, render_frame
-from .episode import Episode, EnvOptions, draw_episode
+from .episode import EnvOptions, Episode, draw_episode
 
 __all__ = ["CraneWindVectorEnv"]
 
@@ -27,7 +27,9 @@ __all__ = ["CraneWindVectorEnv"]
 PARALLEL_THRESHOLD = 64
 
 # failure code -> name, as an object array for vectorised lookup
-_FAILURE_TABLE = np.array([task.FAILURE_NAMES.get(c) for c in range(max(task.FAILURE_NAMES) + 1)], dtype=object)
+_FAILURE_TABLE = np.array(
+    [task.FAILURE_NAMES.get(c) for c in range(max(task.FAILURE_NAMES) + 1)], dtype=object
+)
 
 
 class CraneWindVectorEnv(VectorEnv):
@@ -94,7 +96,9 @@ class CraneWindVectorEnv(VectorEnv):
         self._step_batch = task.step_batch_parallel if n >= PARALLEL_THRESHOLD else task.step_batch
 
     # --- resets --------------------------------------------------------------------------------
-    def _reset_many(self, indices: np.ndarray, options: Sequence[dict[str, Any] | None] | None = None) -> None:
+    def _reset_many(
+        self, indices: np.ndarray, options: Sequence[dict[str, Any] | None] | None = None
+    ) -> None:
         """Draw new episodes for the sub-environments ``indices`` (each from its own generator) and
         start them with one kernel call."""
         for j, i in enumerate(indices):
@@ -109,8 +113,15 @@ class CraneWindVectorEnv(VectorEnv):
             self._streams[i] = ep.streams
         codes = np.zeros(len(indices), dtype=np.int64)
         task.reset_batch(
-            np.asarray(indices, dtype=np.int64), self._states, self._episodes_arr, self._streams, self._config,
-            self._obs, self._infos, self._scratch, codes,
+            np.asarray(indices, dtype=np.int64),
+            self._states,
+            self._episodes_arr,
+            self._streams,
+            self._config,
+            self._obs,
+            self._infos,
+            self._scratch,
+            codes,
         )
         if np.any(codes != 0):
             bad = int(codes[np.flatnonzero(codes)[0]])
@@ -155,7 +166,9 @@ class CraneWindVectorEnv(VectorEnv):
         self._rewards = np.empty_like(self._rewards)
 
     # --- steps ---------------------------------------------------------------------------------
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != (self.num_envs, 4):
             raise ValueError(f"actions: expected shape ({self.num_envs}, 4), got {actions.shape}")
@@ -200,7 +213,11 @@ class CraneWindVectorEnv(VectorEnv):
             final_info = np.empty(self.num_envs, dtype=object)
             for i in np.flatnonzero(done):
                 final_obs[i] = self._obs[i].copy()
-                final_info[i] = {k: (v[i] if not isinstance(v, dict) else {kk: vv[i] for kk, vv in v.items()}) for k, v in infos.items() if not k.startswith("_")}
+                final_info[i] = {
+                    k: (v[i] if not isinstance(v, dict) else {kk: vv[i] for kk, vv in v.items()})
+                    for k, v in infos.items()
+                    if not k.startswith("_")
+                }
             self._reset_many(np.flatnonzero(done))
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
@@ -260,7 +277,8 @@ class CraneWindVectorEnv(VectorEnv):
         if not self._renderers:
             self._renderers = [CraneRenderer(render_mode="rgb_array") for _ in range(self.num_envs)]
         return tuple(
-            r.render(render_frame(self._infos[i], self.episode(i), self.options)) for i, r in enumerate(self._renderers)
+            r.render(render_frame(self._infos[i], self.episode(i), self.options))
+            for i, r in enumerate(self._renderers)
         )
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -20,7 +20,7 @@ from ..physics.wind import N_STREAMS, WindParams, pack_wind
 from ..scenarios import paper_cycle
 from . import task
 
-__all__ = ["EnvOptions", "Episode", "draw_episode", "paper_end_pose", "LOAD_RANGES", "DEFAULT_REWARD_WEIGHTS"]
+__all__ = ["DEFAULT_REWARD_WEIGHTS", "LOAD_RANGES", "EnvOptions", "Episode", "draw_episode", "paper_end_pose"]
 
 SCENARIOS = ("paper", "random")
 AREA_MODES = ("variable", "fixed")
@@ -54,7 +54,9 @@ _RANDOM_RHO = (2.0, 15.0)
 _CLEARANCE = 0.5  # m
 
 
-def _range(value: float | tuple[float, float] | list[float], name: str, lo: float, hi: float) -> tuple[float, float]:
+def _range(
+    value: float | tuple[float, float] | list[float], name: str, lo: float, hi: float
+) -> tuple[float, float]:
     if isinstance(value, (tuple, list, np.ndarray)):
         if len(value) != 2:
             raise ValueError(f"{name}: expected a value or a (low, high) range, got {value!r}")
@@ -228,9 +230,11 @@ class EnvOptions:
         pi = math.pi
         high = np.concatenate(
             (
-                [pi], lim[1:, 1],  # joints
+                [pi],
+                lim[1:, 1],  # joints
                 speeds,  # joint velocities
-                [pi], span,  # joint errors
+                [pi],
+                span,  # joint errors
                 [100.0] * 3,  # C − target (m)
                 [50.0] * 3,  # v_C (m/s)
                 [pi / 2] * 2,  # sway angles (rad)
@@ -315,8 +319,22 @@ def _hanging_com(pose: np.ndarray, crane: CraneParams, load: LoadParams) -> np.n
 
 def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams) -> np.ndarray:
     lim = crane.limits
-    lo = np.array([-math.pi, max(_RANDOM_R[0], lim[1, 0]), max(_RANDOM_THETA[0], lim[2, 0]), max(_RANDOM_RHO[0], lim[3, 0])])
-    hi = np.array([math.pi, min(_RANDOM_R[1], lim[1, 1]), min(_RANDOM_THETA[1], lim[2, 1]), min(_RANDOM_RHO[1], lim[3, 1])])
+    lo = np.array(
+        [
+            -math.pi,
+            max(_RANDOM_R[0], lim[1, 0]),
+            max(_RANDOM_THETA[0], lim[2, 0]),
+            max(_RANDOM_RHO[0], lim[3, 0]),
+        ]
+    )
+    hi = np.array(
+        [
+            math.pi,
+            min(_RANDOM_R[1], lim[1, 1]),
+            min(_RANDOM_THETA[1], lim[2, 1]),
+            min(_RANDOM_RHO[1], lim[3, 1]),
+        ]
+    )
     for _ in range(1000):
         pose = lo + (hi - lo) * rng.random(4)
         bottom = _hanging_com(pose, crane, load)[2] - load.height / 2
@@ -334,7 +352,9 @@ def _episode_array(model: np.ndarray, target: np.ndarray, target_pose: np.ndarra
     return episode
 
 
-def _fixed_part(options: EnvOptions, load: LoadParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _fixed_part(
+    options: EnvOptions, load: LoadParams
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(start pose, target pose, target, kernel episode array) of the paper scenario: the same every
     episode unless the load is drawn, so the environments compute it once per options."""
     crane = options.crane
@@ -372,8 +392,14 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     streams = seed_streams(rng, N_STREAMS)
     w = options.wind
     wind = pack_wind(
-        speed, direction, options.turbulence_intensity, *w.length_scales, w.gust_rate if options.gusts else 0.0,
-        *w.gust_amplitude, w.gust_duration, crane.control_period,
+        speed,
+        direction,
+        options.turbulence_intensity,
+        *w.length_scales,
+        w.gust_rate if options.gusts else 0.0,
+        *w.gust_amplitude,
+        w.gust_duration,
+        crane.control_period,
     )
 
     if fixed_part is not None and options.effective_area == "variable":
@@ -390,4 +416,15 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     state = np.zeros(task.STATE_LEN)
     state[task.S_Y + 4] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
     state[task.S_Q : task.S_Q + 4] = start
-    return Episode(load, start.copy(), target_pose.copy(), target.copy(), speed, direction, options, state, episode, streams)
+    return Episode(
+        load,
+        start.copy(),
+        target_pose.copy(),
+        target.copy(),
+        speed,
+        direction,
+        options,
+        state,
+        episode,
+        streams,
+    )

@@ -78,9 +78,13 @@ class CraneWindSB3VecEnv(VecEnv):
         return [value for _ in self._targets(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError("CraneWindSB3VecEnv: the sub-environments share their attributes; set them on .venv")
+        raise AttributeError(
+            "CraneWindSB3VecEnv: the sub-environments share their attributes; set them on .venv"
+        )
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
         method = getattr(self.venv, method_name)
         return [method(*method_args, **method_kwargs) for _ in self._targets(indices)]
 

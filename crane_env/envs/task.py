@@ -43,9 +43,24 @@ from ..physics.dynamics import (
     observe,
     rhs,
 )
-from ..physics.integrators import DP5_SCRATCH_ROWS, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, dp5_period
+from ..physics.integrators import (
+    DP5_SCRATCH_ROWS,
+    FAIL_NONE,
+    FAIL_NONFINITE,
+    FAIL_SLACK,
+    FAIL_SWAY_LIMIT,
+    dp5_period,
+)
 from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
-from ..physics.wind import N_STREAMS, WIND_PARAMS_SIZE, WIND_STATE_SIZE, height_factor, wind_advance, wind_at, wind_start
+from ..physics.wind import (
+    N_STREAMS,
+    WIND_PARAMS_SIZE,
+    WIND_STATE_SIZE,
+    height_factor,
+    wind_advance,
+    wind_at,
+    wind_start,
+)
 
 # --- state -------------------------------------------------------------------------------------
 S_Y = 0
@@ -364,8 +379,14 @@ def step_one(
 
     for i in range(4):  # scalars: no arrays cross the call in the hot path
         qdd[i] = plan_joint(
-            q[i], qd[i], action[i], config[C_MAX_SPEED + i], config[C_MAX_ACC + i],
-            config[C_LIM_LO + i], config[C_LIM_HI + i], dt,
+            q[i],
+            qd[i],
+            action[i],
+            config[C_MAX_SPEED + i],
+            config[C_MAX_ACC + i],
+            config[C_LIM_LO + i],
+            config[C_LIM_HI + i],
+            dt,
         )
     step = int(state[S_STEP])
     f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])
@@ -394,7 +415,9 @@ def step_one(
     for i in range(3):
         state[S_WIND_NOW + i] = w[i]
     # after a failure the integrator may have stopped before its last stage
-    measured = _measure(state, episode, config, qdd, wind_load, obs, info, scratch, code == FAIL_NONE or code == FAIL_SLACK)
+    measured = _measure(
+        state, episode, config, qdd, wind_load, obs, info, scratch, code == FAIL_NONE or code == FAIL_SLACK
+    )
     if code == FAIL_NONE:
         code = measured
 
@@ -486,19 +509,19 @@ def step_batch_parallel(
 
 
 __all__ = [
-    "STATE_LEN",
-    "EPISODE_LEN",
+    "BAD_ACTION",
     "CONFIG_LEN",
+    "EPISODE_LEN",
+    "FAILURE_NAMES",
     "INFO_LEN",
-    "SCRATCH_LEN",
     "N_STREAMS",
     "OBS_DIM",
     "OBS_DIM_NO_WIND",
-    "FAILURE_NAMES",
-    "BAD_ACTION",
-    "reset_one",
+    "SCRATCH_LEN",
+    "STATE_LEN",
     "reset_batch",
-    "step_one",
+    "reset_one",
     "step_batch",
     "step_batch_parallel",
+    "step_one",
 ]

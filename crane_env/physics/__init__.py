@@ -14,4 +14,4 @@ aerodynamics → dynamics → integrators):
 
 from .params import JOINT_NAMES, CraneParams, LoadParams, pack_model
 
-__all__ = ["CraneParams", "LoadParams", "JOINT_NAMES", "pack_model"]
+__all__ = ["JOINT_NAMES", "CraneParams", "LoadParams", "pack_model"]

@@ -18,7 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["braking_distance", "plan_accelerations", "plan_joint", "joints_at", "joint_at"]
+__all__ = ["braking_distance", "joint_at", "joints_at", "plan_accelerations", "plan_joint"]
+
 
 @njit(cache=True, error_model="numpy")
 def braking_distance(v: float, a_max: float, dt: float) -> float:
@@ -101,7 +102,9 @@ def plan_accelerations(
 
 
 @njit(cache=True, error_model="numpy")
-def plan_joint(x: float, v: float, command: float, v_max: float, a_max: float, lo: float, hi: float, dt: float) -> float:
+def plan_joint(
+    x: float, v: float, command: float, v_max: float, a_max: float, lo: float, hi: float, dt: float
+) -> float:
     """The constant acceleration of one joint for one control period (scalars; see :func:`plan_accelerations`).
 
     Args:
@@ -140,4 +143,3 @@ def joints_at(
 def joint_at(tau: float, x0: float, v0: float, a: float) -> tuple[float, float]:
     """Position and velocity of one joint a time ``tau`` (s) into a period of constant acceleration ``a``."""
     return x0 + v0 * tau + 0.5 * a * tau * tau, v0 + a * tau
-

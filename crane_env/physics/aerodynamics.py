@@ -15,7 +15,7 @@ from numba import njit
 
 from .params import M_CD, M_FIXED_AREA, M_LEN_A, M_LEN_B, M_LEN_C, M_RELATIVE, M_RHO_AIR
 
-__all__ = ["projected_area", "effective_area", "drag", "drag_force"]
+__all__ = ["drag", "drag_force", "effective_area", "projected_area"]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
@@ -38,9 +38,7 @@ def projected_area(
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
-def effective_area(
-    rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float
-) -> float:
+def effective_area(rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float) -> float:
     """:func:`projected_area` for a 3×3 rotation matrix."""
     r = (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2], rot[2, 0], rot[2, 1], rot[2, 2])
     return projected_area(r, ux, uy, uz, a, b, c)
@@ -72,9 +70,11 @@ def drag(
     speed = math.sqrt(vx * vx + vy * vy + vz * vz)
     fixed = model[M_FIXED_AREA]
     if speed == 0.0:
-        return 0.0, 0.0, 0.0, (0.0 if fixed < 0.0 else fixed)
+        return 0.0, 0.0, 0.0, (max(fixed, 0.0))
     if fixed < 0.0:
-        area = projected_area(rot, vx / speed, vy / speed, vz / speed, model[M_LEN_A], model[M_LEN_B], model[M_LEN_C])
+        area = projected_area(
+            rot, vx / speed, vy / speed, vz / speed, model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
+        )
     else:
         area = fixed
     k = 0.5 * model[M_RHO_AIR] * model[M_CD] * area * speed
@@ -91,7 +91,9 @@ def drag_force(
 ) -> float:
     """:func:`drag` for arrays: the force is written into ``out``; returns the area used (m²)."""
     r = (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2], rot[2, 0], rot[2, 1], rot[2, 2])
-    fx, fy, fz, area = drag(r, wind[0], wind[1], wind[2], com_velocity[0], com_velocity[1], com_velocity[2], model)
+    fx, fy, fz, area = drag(
+        r, wind[0], wind[1], wind[2], com_velocity[0], com_velocity[1], com_velocity[2], model
+    )
     out[0] = fx
     out[1] = fy
     out[2] = fz

@@ -30,18 +30,18 @@ from .params import M_ATTACH, M_G, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0
 from .rotation import bryant_angles, quat_derivative, quat_rotation
 
 __all__ = [
-    "STATE_SIZE",
+    "AUX_AREA",
+    "AUX_FORCE",
     "AUX_SIZE",
     "AUX_TENSION",
-    "AUX_FORCE",
-    "AUX_AREA",
-    "OBS_SIZE",
-    "rhs",
-    "observe",
-    "mechanical_energy",
     "MAX_MODEL_SWAY",
-    "sway_margin",
+    "OBS_SIZE",
+    "STATE_SIZE",
     "cable_vector",
+    "mechanical_energy",
+    "observe",
+    "rhs",
+    "sway_margin",
 ]
 
 STATE_SIZE = 11

@@ -37,20 +37,20 @@ from .dynamics import (
 )
 
 __all__ = [
-    "FAIL_NONE",
-    "FAIL_SLACK",
-    "FAIL_NONFINITE",
-    "FAIL_SWAY_LIMIT",
+    "DP5_SCRATCH_ROWS",
     "FAILURE_NAMES",
+    "FAIL_NONE",
+    "FAIL_NONFINITE",
+    "FAIL_SLACK",
+    "FAIL_SWAY_LIMIT",
+    "AccurateSolution",
+    "dp5_period",
+    "evaluate_samples",
+    "integrate_accurate",
     "plan_joint_trajectory",
     "rk4_period",
-    "rollout_rk4",
-    "dp5_period",
     "rollout_fixed",
-    "DP5_SCRATCH_ROWS",
-    "integrate_accurate",
-    "AccurateSolution",
-    "evaluate_samples",
+    "rollout_rk4",
 ]
 
 FAIL_NONE = 0
@@ -167,7 +167,13 @@ _A21 = 1.0 / 5.0
 _A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
 _A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
 _A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
-_A61, _A62, _A63, _A64, _A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+_A61, _A62, _A63, _A64, _A65 = (
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+)
 _B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
 _C2, _C3, _C4, _C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
 #: Rows of the stage scratch that :func:`dp5_period` needs (seven stages and a trial state).
@@ -297,7 +303,14 @@ def rollout_fixed(
 
 
 def rollout_rk4(
-    y0: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, winds: np.ndarray, model: np.ndarray, dt: float, n_sub: int
+    y0: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    winds: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
 ) -> tuple[np.ndarray, int, int]:
     """:func:`rollout_fixed` with RK4."""
     return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_RK4)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["tip_state", "tip_kinematics", "tip_position"]
+__all__ = ["tip_kinematics", "tip_position", "tip_state"]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})

@@ -12,23 +12,23 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 __all__ = [
-    "LoadParams",
-    "CraneParams",
     "JOINT_NAMES",
-    "pack_model",
-    "M_MASS",
+    "MODEL_SIZE",
+    "M_ATTACH",
+    "M_CD",
+    "M_FIXED_AREA",
+    "M_G",
+    "M_H0",
     "M_LEN_A",
     "M_LEN_B",
     "M_LEN_C",
-    "M_ATTACH",
-    "M_CD",
-    "M_RHO_AIR",
-    "M_G",
+    "M_MASS",
     "M_R0",
-    "M_H0",
     "M_RELATIVE",
-    "M_FIXED_AREA",
-    "MODEL_SIZE",
+    "M_RHO_AIR",
+    "CraneParams",
+    "LoadParams",
+    "pack_model",
 ]
 
 #: Joint order used everywhere: slew φ (rad), telescope r (m), luff θ (rad, from vertical), winch ρ (m).
@@ -221,4 +221,3 @@ def pack_model(
     model[M_RELATIVE] = 1.0 if relative_wind else 0.0
     model[M_FIXED_AREA] = -1.0 if fixed_area is None else float(fixed_area)
     return model
-

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["seed_streams", "next_word", "uniform", "normal_pair", "exponential", "uniforms", "normals"]
+__all__ = ["exponential", "next_word", "normal_pair", "normals", "seed_streams", "uniform", "uniforms"]
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)

@@ -12,14 +12,14 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "bryant_angles",
+    "bryant_rates_to_body_omega",
+    "bryant_to_matrix",
+    "matrix_to_bryant",
+    "matrix_to_quat",
+    "quat_derivative",
     "quat_rotation",
     "quat_to_matrix",
-    "quat_derivative",
-    "matrix_to_bryant",
-    "bryant_angles",
-    "bryant_to_matrix",
-    "matrix_to_quat",
-    "bryant_rates_to_body_omega",
 ]
 
 

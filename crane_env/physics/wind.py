@@ -32,22 +32,22 @@ from numba import njit
 from .prng import exponential, normal_pair, seed_streams, uniform
 
 __all__ = [
+    "N_STREAMS",
+    "WIND_PARAMS_SIZE",
+    "WIND_STATE_SIZE",
     "WindParams",
+    "gust_profile",
+    "gust_speed",
+    "height_factor",
+    "pack_wind",
     "sample_wind_series",
     "turbulence_sigmas",
     "turbulence_time_scales",
-    "gust_profile",
-    "height_factor",
-    "gust_speed",
-    "pack_wind",
-    "wind_parameters",
-    "wind_start",
-    "wind_at",
     "wind_advance",
+    "wind_at",
+    "wind_parameters",
     "wind_series",
-    "WIND_PARAMS_SIZE",
-    "WIND_STATE_SIZE",
-    "N_STREAMS",
+    "wind_start",
 ]
 
 
@@ -85,7 +85,11 @@ class WindParams:
     shear_exponent: float = 0.0
 
     def __post_init__(self) -> None:
-        _check(math.isfinite(self.mean_speed) and self.mean_speed >= 0, "mean_speed", "must be a finite speed >= 0")
+        _check(
+            math.isfinite(self.mean_speed) and self.mean_speed >= 0,
+            "mean_speed",
+            "must be a finite speed >= 0",
+        )
         _check(math.isfinite(self.mean_direction), "mean_direction", "must be finite")
         _check(
             math.isfinite(self.turbulence_intensity) and self.turbulence_intensity >= 0,
@@ -102,9 +106,13 @@ class WindParams:
         _check(math.isfinite(hi) and 0 <= lo <= hi, "gust_amplitude", "expected 0 <= low <= high")
         _check(math.isfinite(self.gust_duration) and self.gust_duration > 0, "gust_duration", "must be > 0")
         _check(
-            math.isfinite(self.reference_height) and self.reference_height > 0, "reference_height", "must be > 0"
+            math.isfinite(self.reference_height) and self.reference_height > 0,
+            "reference_height",
+            "must be > 0",
         )
-        _check(math.isfinite(self.shear_exponent) and self.shear_exponent >= 0, "shear_exponent", "must be >= 0")
+        _check(
+            math.isfinite(self.shear_exponent) and self.shear_exponent >= 0, "shear_exponent", "must be >= 0"
+        )
 
 
 @njit(cache=True, error_model="numpy")
@@ -216,8 +224,17 @@ def wind_parameters(params: WindParams, dt: float) -> np.ndarray:
     lo, hi = params.gust_amplitude
     rate = params.gust_rate if params.gusts else 0.0
     return pack_wind(
-        params.mean_speed, params.mean_direction, params.turbulence_intensity, lu, lv, lw, rate, lo, hi,
-        params.gust_duration, dt,
+        params.mean_speed,
+        params.mean_direction,
+        params.turbulence_intensity,
+        lu,
+        lv,
+        lw,
+        rate,
+        lo,
+        hi,
+        params.gust_duration,
+        dt,
     )
 
 
