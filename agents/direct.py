@@ -18,14 +18,17 @@ from typing import Any
 import numpy as np
 
 from crane_env import CraneParams, LoadParams
+from crane_env.envs.contract import OBSERVATION
 
 from .base import check_action
 from .shaping import OnlineShaper, pendulum_period
 
 __all__ = ["OBS_JOINTS", "OBS_JOINT_ERROR", "DirectShapedAgent"]
 
-OBS_JOINTS = slice(0, 4)  # φ (wrapped), r, θ, ρ in the CraneWind-v0 observation
-OBS_JOINT_ERROR = slice(8, 12)  # joint pose minus target pose (φ wrapped)
+# by name, from the observation's table: φ (wrapped), r, θ, ρ, and the joint pose minus the target pose
+OBS_JOINTS = OBSERVATION.slice("joints")
+OBS_JOINT_ERROR = OBSERVATION.slice("joint_errors")
+_ROPE = OBSERVATION.index("winch")
 _TRIM_TIME = 2.0  # s: time constant of the final joint trim (slow, so it excites little sway)
 
 
@@ -75,7 +78,7 @@ class DirectShapedAgent:
         k = self._step
         self._step += 1
         command = self._schedule[k] if k < len(self._schedule) else np.zeros(4)
-        period = pendulum_period(float(obs[OBS_JOINTS][3]), self.load, self.crane.gravity)
+        period = pendulum_period(float(obs[_ROPE]), self.load, self.crane.gravity)
         shaped = self.shaper.step(command, period)
         delays, _ = self.shaper.delays_and_amplitudes(period)
         if k >= len(self._schedule) + int(delays.max()):

@@ -17,7 +17,7 @@ from gymnasium.envs.registration import registry as _registry
 if "CraneWind-v0" not in _registry:
     _register(
         id="CraneWind-v0",
-        entry_point="crane_env.envs.crane_wind:CraneWindEnv",
+        entry_point="crane_env.envs.crane_wind:make_for_gymnasium",
         vector_entry_point="crane_env.envs.crane_wind_vector:CraneWindVectorEnv",
         max_episode_steps=900,
     )

@@ -11,6 +11,7 @@ import crane_env
 from agents.base import Agent, check_action
 from agents.replay import ReplayAgent
 from crane_env import paper_cycle, simulate
+from crane_env.envs.contract import OBSERVATION
 
 CALM_X = {"wind_speed": 20.0, "wind_direction": 0.0, "turbulence_intensity": 0.0, "gusts": False}
 
@@ -111,7 +112,7 @@ def test_direct_agent_goes_straight_to_the_target_pose(kind: str) -> None:
     errors = []
     for _ in range(900):
         obs, _, term, trunc, info = env.step(agent.act(obs, info))
-        errors.append(np.abs(obs[8:12]).max())
+        errors.append(np.abs(obs[OBSERVATION.slice("joint_errors")]).max())
         assert not term
     assert errors[-1] < 1e-3  # joint pose reached (rad or m)
     assert max(errors[300:]) < 0.2  # the move was over by 30 s: only the trim is left after it

@@ -13,7 +13,10 @@ import pytest
 import crane_env
 from crane_env import CraneParams, paper_cycle, simulate
 from crane_env.envs import CraneWindEnv
+from crane_env.envs.contract import OBSERVATION
 from crane_env.envs.episode import LOAD_RANGES
+from crane_env.envs.task import S_Y
+from crane_env.physics.dynamics import Y_CABLE_RATE
 
 CALM = {"wind_speed": 0.0, "turbulence_intensity": 0.0, "gusts": False}
 
@@ -161,7 +164,9 @@ def test_info_and_observation_agree() -> None:
     }
     assert keys <= set(info)
     assert info["time"] == pytest.approx(5.0)
-    np.testing.assert_allclose(obs[12:15], info["load_com"] - info["target"], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(
+        obs[OBSERVATION.slice("com_error")], info["load_com"] - info["target"], rtol=1e-6, atol=1e-6
+    )
     assert info["position_error"] == pytest.approx(np.linalg.norm(info["load_com"] - info["target"]))
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
     assert info["reward_terms"]["position"] == pytest.approx(-0.1 * info["position_error"])
@@ -174,7 +179,7 @@ def test_info_and_observation_agree() -> None:
     )
     assert info["cable_tension"] > 0 and info["failure"] is None
     # obs carries the anemometer reading; the wind at the tip and at the load are the same air without shear
-    np.testing.assert_allclose(obs[32:34], info["anemometer"][:2], rtol=1e-6)
+    np.testing.assert_allclose(obs[OBSERVATION.slice("anemometer")], info["anemometer"][:2], rtol=1e-6)
     # info arrays are private copies: a later step does not change them
     com = info["load_com"].copy()
     env.step(np.zeros(4))
@@ -221,7 +226,7 @@ def test_paper_target_and_start() -> None:
     np.testing.assert_allclose(info["load_com"], info["tip"] - [0, 0, 5.0 + load.attach_height], atol=1e-12)
     end = env.episode.target_pose
     np.testing.assert_allclose(end, [3.51, 13.51, math.radians(60) - 0.702, 10.265], atol=1e-9)
-    assert np.all(obs[4:8] == 0) and info["sway_angle"] == 0.0
+    assert np.all(obs[OBSERVATION.slice("joint_rates")] == 0) and info["sway_angle"] == 0.0
 
 
 def test_replaying_the_paper_cycle_matches_the_accurate_solver() -> None:
@@ -249,7 +254,7 @@ def test_truncation_at_the_time_limit() -> None:
     for k in range(900):
         obs, _, term, trunc, info = env.step(np.zeros(4, np.float32))
         assert not term and trunc == (k == 899)
-    assert obs[31] == 0.0 and info["time"] == pytest.approx(90.0)
+    assert obs[OBSERVATION.index("time_left")] == 0.0 and info["time"] == pytest.approx(90.0)
 
 
 def test_load_touching_the_ground_terminates() -> None:
@@ -284,7 +289,7 @@ def test_large_sway_terminates() -> None:
 def test_non_finite_state_ends_the_episode() -> None:
     env = CraneWindEnv()
     env.reset(seed=0)
-    env.episode.state[2] = np.nan  # corrupt ξ̇ (as a diverging model would)
+    env.episode.state[S_Y + Y_CABLE_RATE] = np.nan  # corrupt ξ̇ (as a diverging model would)
     obs, reward, term, trunc, info = env.step(np.zeros(4, np.float32))
     assert term and info["failure"] == "non_finite"
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)

@@ -9,6 +9,7 @@ from gymnasium.vector import AutoresetMode
 
 import crane_env  # noqa: F401  (registers CraneWind-v0)
 from crane_env.envs import CraneWindEnv
+from crane_env.envs.contract import OBSERVATION
 from crane_env.envs.crane_wind_vector import PARALLEL_THRESHOLD, CraneWindVectorEnv
 
 # fast joints make random play end episodes early, so autoresets are exercised
@@ -87,7 +88,7 @@ def test_same_step_autoreset_reports_the_final_observation() -> None:
         sobs, srew, *_ = single.step(np.zeros(4))
     assert np.all(trunc) and "final_obs" in infos
     assert np.array_equal(infos["final_obs"][0], sobs) and rew[0] == srew
-    assert np.all(obs[:, 31] == 1.0)  # already reset: the whole episode is left
+    assert np.all(obs[:, OBSERVATION.index("time_left")] == 1.0)  # already reset: the whole episode is left
 
 
 def test_vector_info_layout_and_bad_actions() -> None:
@@ -120,7 +121,9 @@ def test_sb3_adapter_trains_on_the_native_batch() -> None:
     for _ in range(50):
         obs, rewards, dones, infos = venv.step(np.zeros((4, 4), np.float32))
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
-    assert all(i["terminal_observation"].shape == (34,) for i in infos) and np.all(obs[:, 31] == 1.0)
+    assert all(i["terminal_observation"].shape == (34,) for i in infos) and np.all(
+        obs[:, OBSERVATION.index("time_left")] == 1.0
+    )
     model = PPO("MlpPolicy", VecMonitor(venv), n_steps=64, batch_size=64, n_epochs=1, seed=0)
     model.learn(256)
     assert model.num_timesteps >= 256

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from . import task
+from ..physics.failures import failure_name
+from . import contract, task
 from .episode import EnvOptions, Episode, draw_episode
 
-__all__ = ["CraneWindEnv", "info_from_buffer", "observation_space_for", "render_frame"]
+__all__ = ["CraneWindEnv", "info_from_buffer", "make_for_gymnasium", "observation_space_for", "render_frame"]
 
 
 def observation_space_for(options: EnvOptions) -> spaces.Box:
@@ -25,41 +27,12 @@ def _vec(buf: np.ndarray, start: int, n: int = 3) -> np.ndarray:
 
 
 def info_from_buffer(buf: np.ndarray) -> dict[str, Any]:
-    """The ``info`` dict of one environment from the kernel's info buffer (SI units).
+    """The ``info`` dict of one environment from the kernel's info buffer (SI units; keys as in
+    :data:`~.contract.INFO_MEASUREMENTS`, plus ``reward_terms`` and ``failure``).
 
     The arrays are views of one private copy of the buffer, so later steps never change them.
     """
-    b = buf.copy()
-    v = b.tolist()
-    code = int(v[task.I_FAILURE])
-    return {
-        "time": v[task.I_TIME],
-        "joints": b[task.I_JOINTS : task.I_JOINTS + 4],
-        "joint_velocities": b[task.I_JOINT_VEL : task.I_JOINT_VEL + 4],
-        "tip": b[task.I_TIP : task.I_TIP + 3],
-        "attachment": b[task.I_ATTACH : task.I_ATTACH + 3],
-        "load_com": b[task.I_COM : task.I_COM + 3],
-        "load_velocity": b[task.I_VEL_C : task.I_VEL_C + 3],
-        "bryant": b[task.I_BRYANT : task.I_BRYANT + 3],
-        "omega": b[task.I_OMEGA : task.I_OMEGA + 3],
-        "sway_angle": v[task.I_SWAY],
-        "cable_tension": v[task.I_TENSION],
-        "wind_velocity": b[task.I_WIND : task.I_WIND + 3],
-        "anemometer": b[task.I_ANEMOMETER : task.I_ANEMOMETER + 3],
-        "wind_force": b[task.I_FORCE : task.I_FORCE + 3],
-        "effective_area": v[task.I_AREA],
-        "target": b[task.I_TARGET : task.I_TARGET + 3],
-        "position_error": v[task.I_POS_ERR],
-        "reward_terms": {
-            "position": v[task.I_R_POSITION],
-            "sway": v[task.I_R_SWAY],
-            "sway_rate": v[task.I_R_SWAY_RATE],
-            "action_change": v[task.I_R_ACTION],
-            "failure": v[task.I_R_FAILURE],
-            "precision": v[task.I_R_PRECISION],
-        },
-        "failure": task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
-    }
+    return contract.info_dict(buf)
 
 
 def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
@@ -68,8 +41,7 @@ def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
     from ..rendering import RenderFrame
 
     phi = float(buf[task.I_JOINTS])
-    crane = options.crane
-    code = int(buf[task.I_FAILURE])
+    crane = options.crane_params
     return RenderFrame(
         slew=phi,
         boom_foot=np.array(
@@ -89,8 +61,31 @@ def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
         wind=_vec(buf, task.I_WIND),
         sway_deg=float(np.degrees(buf[task.I_SWAY])),
         time=float(buf[task.I_TIME]),
-        failure=task.FAILURE_NAMES.get(code, "non_finite") if code > 0 else None,
+        failure=failure_name(int(buf[task.I_FAILURE])),
     )
+
+
+def make_for_gymnasium(**kwargs: Any) -> CraneWindEnv:
+    """The entry point ``gymnasium.make`` calls: a :class:`CraneWindEnv` that knows the episode length
+    of the ``TimeLimit`` gymnasium is about to put around it.
+
+    ``gymnasium.make(id, max_episode_steps=N)`` consumes ``N`` itself and never passes it on, but the
+    environment needs it: the ``time_left`` observation and the failure charge count the steps left.
+    So this reads it from ``make``'s frame (or else the spec's registered value) and passes it as the
+    ``max_episode_steps`` option, which gives one episode length for the wrapper and the environment.
+    ``tests/test_env.py`` checks that this holds for the installed gymnasium.
+    """
+    if "max_episode_steps" not in kwargs:
+        frame = sys._getframe(1)
+        if frame.f_code.co_name == "make":
+            steps = frame.f_locals.get("max_episode_steps")
+            spec = frame.f_locals.get("env_spec")
+            if steps is None and spec is not None:
+                steps = getattr(spec, "max_episode_steps", None)
+            if steps is not None and steps != -1:
+                kwargs["max_episode_steps"] = steps
+        del frame
+    return CraneWindEnv(**kwargs)
 
 
 class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -117,35 +112,44 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Observation Space
 
     ``Box(low, high, (34,), float32)`` (32 without the anemometer, ``observe_wind=False``); world frame,
-    SI units, never NaN. The target pose (φ*, r*, θ*, ρ*) is the joint pose whose hanging load is at the
-    target. Bounds: the joint limits and top speeds; elsewhere ±100 m, ±50 m/s, ±π/2 rad, ±100 rad/s,
-    ±100 m/s, far outside normal operation (values are clipped to them).
+    SI units, never NaN. Read entries by name: ``env.unwrapped.observation_names`` holds one name per
+    entry (the ``Name`` column), and ``observation_names.index("time_left")`` finds one. The target
+    pose (φ*, r*, θ*, ρ*) is the joint pose whose hanging load is at the target. Bounds: the joint
+    limits and top speeds of the crane, elsewhere generous physical bounds far outside normal operation
+    (values are clipped to them). The table is :data:`crane_env.envs.contract.OBSERVATION`.
 
-    | Num | Observation | Unit |
-    |-----|-------------|------|
-    | 0–3 | joints φ (wrapped to [−π, π)), r, θ, ρ | rad, m, rad, m |
-    | 4–7 | joint velocities | rad/s, m/s |
-    | 8–11 | joint pose minus target pose (φ wrapped) | rad, m |
-    | 12–14 | load centre of mass C minus target | m |
-    | 15–17 | velocity of C | m/s |
-    | 18–19 | sway in the x–z and y–z planes, ``atan2(ξ, −ζ)``, ``atan2(η, −ζ)`` of the rope P − Ω | rad |
-    | 20–21 | their rates | rad/s |
-    | 22–24 | the box's body z axis in the world (its tilt) | - |
-    | 25–27 | the box's body x axis in the world (its heading) | - |
-    | 28–30 | angular velocity of the box | rad/s |
-    | 31 | fraction of the episode left, 1 → 0 | - |
-    | 32–33 | anemometer at the boom tip: horizontal wind (x, y), tip motion removed | m/s |
+    | Index | Name | Description | Unit | Bounds |
+    |---|---|---|---|---|
+    | 0–3 | `slew`, `telescope`, `luff`, `winch` | joints φ (wrapped to [−π, π)), r, θ, ρ | rad, m, rad, m | joint low … joint high |
+    | 4–7 | `slew_rate`, `telescope_rate`, `luff_rate`, `winch_rate` | joint velocities | rad/s, m/s, rad/s, m/s | -max speed … max speed |
+    | 8–11 | `slew_error`, `telescope_error`, `luff_error`, `winch_error` | joint pose minus target pose (φ wrapped) | rad, m, rad, m | -joint span … joint span |
+    | 12–14 | `com_error_x`, `com_error_y`, `com_error_z` | load centre of mass C minus target | m | ±100 |
+    | 15–17 | `com_velocity_x`, `com_velocity_y`, `com_velocity_z` | velocity of C | m/s | ±50 |
+    | 18–19 | `sway_x`, `sway_y` | sway in the x–z and y–z planes: atan(ξ/−ζ), atan(η/−ζ) of the rope P − Ω | rad | ±1.5708 |
+    | 20–21 | `sway_rate_x`, `sway_rate_y` | their rates | rad/s | ±100 |
+    | 22–24 | `body_z_x`, `body_z_y`, `body_z_z` | the box's body z axis in the world (its tilt) | - | ±1 |
+    | 25–27 | `body_x_x`, `body_x_y`, `body_x_z` | the box's body x axis in the world (its heading) | - | ±1 |
+    | 28–30 | `omega_x`, `omega_y`, `omega_z` | angular velocity of the box | rad/s | ±100 |
+    | 31 | `time_left` | fraction of the episode left, 1 → 0 | - | 0 … 1 |
+    | 32–33 | `anemometer_x`, `anemometer_y` | anemometer at the boom tip: horizontal wind, tip motion removed | m/s | ±100 |
 
     ## Rewards
 
-    Per step, ``r = −0.1·d − (1 − exp(−(d/0.25)²)) − 2·s² − 1·ṡ² − 0.01·|a − a_prev|²`` with ``d`` the
-    distance of C to the target (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and
-    ``a`` the clipped action; the second term is a well a few decimetres wide that makes the last
-    decimetre matter. On a failure, also ``−5·(steps left)``, so that ending an episode early never
-    beats enduring it. Terms ``position``, ``precision``, ``sway``, ``sway_rate``, ``action_change``,
-    ``failure`` are in ``info["reward_terms"]``; the weights (and ``precision_scale``, 0.25 m) are the
-    ``reward_weights`` argument. Hanging still at the target scores 0; the paper's start, 15 m away,
-    scores about −2.5 per step.
+    Per step, the sum of the terms below, each ``<= 0``, with ``d`` the distance of C to the target
+    (m), ``s`` the sway angle (rad), ``ṡ`` the rope's swing rate (rad/s) and ``a`` the clipped action;
+    the precision well makes the last decimetre matter (``precision_scale`` 0.25 m), and the failure
+    term makes ending an episode early never beat enduring it. Hanging still at the target scores 0;
+    the paper's start, 15 m away, scores about −2.5 per step. ``reward_weights`` overrides weights by
+    name; ``info["reward_terms"]`` holds the terms by name (:data:`crane_env.envs.contract.REWARD_TERMS`).
+
+    | Term | Formula | Default weight | The weight is |
+    |---|---|---|---|
+    | `position` | −w·d | 0.1 | per m of distance d of C to the target |
+    | `sway` | −w·s² | 2 | per rad² of sway angle s |
+    | `sway_rate` | −w·ṡ² | 1 | per (rad/s)² of the rope's swing rate ṡ |
+    | `action_change` | −w·‖a − a_prev‖² | 0.01 | per squared change of the clipped normalised action |
+    | `failure` | −w·(steps left) | 5 | per step an episode's failure cuts off (0 without failure) |
+    | `precision` | −w·(1 − exp(−(d/precision_scale)²)) | 1 | depth of a well a few decimetres wide at the target |
 
     ## Starting State
 
@@ -162,9 +166,12 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    Terminated on failure, named in ``info["failure"]``: ``"sway"`` (sway above 30°), ``"ground"``
-    (a corner of the box at or below z = 0), ``"slack_rope"`` (negative tension), ``"non_finite"``.
-    Truncated after 900 steps (90 s).
+    Terminated on failure, named in ``info["failure"]`` (:mod:`crane_env.physics.failures`):
+    ``"sway"`` (sway above ``max_sway``, 30°), ``"ground"`` (a corner of the box at or below z = 0),
+    ``"slack_rope"`` (negative tension), ``"sway_limit"`` (beyond the model's 85°), ``"non_finite"``
+    (a NaN or infinite state; it costs what any failure costs). Truncated after ``max_episode_steps``
+    (900 steps, 90 s): one length, however it is given, ``gymnasium.make(..., max_episode_steps=N)``,
+    ``gymnasium.make_vec(..., max_episode_steps=N)`` or ``CraneWindEnv(max_episode_steps=N)``.
 
     ## Arguments
 
@@ -192,13 +199,20 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. Later changes that keep the spaces, the dynamics and the reward of
+      ordinary steps (so trained models still apply), listed for reproducibility:
+      ``observation_names``; a non-finite state now costs the failure charge instead of 0; the episode
+      length given to ``gymnasium.make`` now also sets ``time_left`` and the failure charge; failure
+      code 3 is named ``"sway_limit"`` (was ``"sway"``); gusts scale with the turbulence and vanish
+      in calm air; a ``wind=`` template that sets a field another option owns is refused.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         self.options = EnvOptions.create(**kwargs)
+        #: One name per observation entry (:data:`~crane_env.envs.contract.OBSERVATION`).
+        self.observation_names: tuple[str, ...] = self.options.observation_names
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}"
@@ -228,8 +242,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
+        episode_options = self.options.with_reset_options(options)  # validated before anything changes
         super().reset(seed=seed)
-        episode_options = self.options.with_reset_options(options)
         self._episode = draw_episode(self.np_random, episode_options)
         ep = self._episode
         self._streams[:] = ep.streams
@@ -237,7 +251,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             ep.state, ep.episode, self._streams, self._config, self._obs, self._info, self._scratch
         )
         if code != 0:
-            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(code)}")
+            raise RuntimeError(f"the initial state is invalid: {failure_name(code)}")
         self._done = False
         if self.render_mode == "human":
             self.render()
@@ -278,3 +292,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+# gymnasium.make reads the creator's metadata to check render modes
+make_for_gymnasium.metadata = CraneWindEnv.metadata  # type: ignore[attr-defined]

@@ -17,7 +17,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import task
+from ..physics.failures import failure_name
+from . import contract, task
 from .crane_wind import CraneWindEnv, observation_space_for, render_frame
 from .episode import EnvOptions, Episode, draw_episode
 
@@ -25,11 +26,6 @@ __all__ = ["CraneWindVectorEnv"]
 
 #: Batches at least this large are stepped on numba's thread pool.
 PARALLEL_THRESHOLD = 64
-
-# failure code -> name, as an object array for vectorised lookup
-_FAILURE_TABLE = np.array(
-    [task.FAILURE_NAMES.get(c) for c in range(max(task.FAILURE_NAMES) + 1)], dtype=object
-)
 
 
 class CraneWindVectorEnv(VectorEnv):
@@ -39,7 +35,9 @@ class CraneWindVectorEnv(VectorEnv):
         num_envs: number of sub-environments.
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an episode
             ends resets that sub-environment and ignores its action) or ``AutoresetMode.SAME_STEP`` (it
-            is reset in the same step; the last observation is in ``infos["final_obs"]``).
+            is reset in the same step; as in Gymnasium's own vector envs, the top-level info is the
+            reset's and the step's own observation and info are in ``infos["final_obs"]`` and
+            ``infos["final_info"]``, masked by ``_final_obs`` / ``_final_info``).
         render_mode: ``"rgb_array"`` renders every sub-environment (a tuple of frames).
         **kwargs: the keyword arguments of :class:`~crane_env.envs.CraneWindEnv`.
 
@@ -70,6 +68,8 @@ class CraneWindVectorEnv(VectorEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
         self.options = EnvOptions.create(**kwargs)
+        #: One name per entry of a sub-environment's observation (as the single env's).
+        self.observation_names: tuple[str, ...] = self.options.observation_names
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "autoreset_mode": mode}
@@ -125,7 +125,7 @@ class CraneWindVectorEnv(VectorEnv):
         )
         if np.any(codes != 0):
             bad = int(codes[np.flatnonzero(codes)[0]])
-            raise RuntimeError(f"the initial state is invalid: {task.FAILURE_NAMES.get(bad)}")
+            raise RuntimeError(f"the initial state is invalid: {failure_name(bad)}")
 
     def reset(
         self,
@@ -205,61 +205,26 @@ class CraneWindVectorEnv(VectorEnv):
             self._needs_reset = done & ~resetting
             infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
             return self._obs, rewards, terminated, truncated, infos
-        # SAME_STEP: report the final observation and info, then reset at once (the resets rewrite
-        # rows of the buffers, so the infos reported are a copy)
-        infos = self._batch_info(np.ones(self.num_envs, dtype=bool), copy=True)
+        # SAME_STEP, as Gymnasium's own vector envs do it: a finished sub-environment is reset at once;
+        # its final observation and the step's info go to "final_obs" and "final_info", and the
+        # top-level info is the reset's, matching the observation returned
         if done.any():
-            final_obs = np.empty(self.num_envs, dtype=object)
-            final_info = np.empty(self.num_envs, dtype=object)
+            final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(done):
                 final_obs[i] = self._obs[i].copy()
-                final_info[i] = {
-                    k: (v[i] if not isinstance(v, dict) else {kk: vv[i] for kk, vv in v.items()})
-                    for k, v in infos.items()
-                    if not k.startswith("_")
-                }
+            final_info = self._batch_info(done.copy(), copy=True)
             self._reset_many(np.flatnonzero(done))
+            infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
+        else:
+            infos = self._batch_info(np.ones(self.num_envs, dtype=bool))
         return self._obs, rewards, terminated, truncated, infos
 
     def _batch_info(self, mask: np.ndarray, copy: bool = False) -> dict[str, Any]:
-        b = self._infos.copy() if copy else self._infos
-        failure = _FAILURE_TABLE[b[:, task.I_FAILURE].astype(np.int64)]
-        info: dict[str, Any] = {
-            "time": b[:, task.I_TIME],
-            "joints": b[:, task.I_JOINTS : task.I_JOINTS + 4],
-            "joint_velocities": b[:, task.I_JOINT_VEL : task.I_JOINT_VEL + 4],
-            "tip": b[:, task.I_TIP : task.I_TIP + 3],
-            "attachment": b[:, task.I_ATTACH : task.I_ATTACH + 3],
-            "load_com": b[:, task.I_COM : task.I_COM + 3],
-            "load_velocity": b[:, task.I_VEL_C : task.I_VEL_C + 3],
-            "bryant": b[:, task.I_BRYANT : task.I_BRYANT + 3],
-            "omega": b[:, task.I_OMEGA : task.I_OMEGA + 3],
-            "sway_angle": b[:, task.I_SWAY],
-            "cable_tension": b[:, task.I_TENSION],
-            "wind_velocity": b[:, task.I_WIND : task.I_WIND + 3],
-            "anemometer": b[:, task.I_ANEMOMETER : task.I_ANEMOMETER + 3],
-            "wind_force": b[:, task.I_FORCE : task.I_FORCE + 3],
-            "effective_area": b[:, task.I_AREA],
-            "target": b[:, task.I_TARGET : task.I_TARGET + 3],
-            "position_error": b[:, task.I_POS_ERR],
-            "failure": failure,
-        }
-        terms = {
-            "position": b[:, task.I_R_POSITION],
-            "sway": b[:, task.I_R_SWAY],
-            "sway_rate": b[:, task.I_R_SWAY_RATE],
-            "action_change": b[:, task.I_R_ACTION],
-            "failure": b[:, task.I_R_FAILURE],
-            "precision": b[:, task.I_R_PRECISION],
-        }
-        out: dict[str, Any] = {}
-        for key, value in info.items():
-            out[key], out["_" + key] = value, mask
-        out["reward_terms"] = {**{k: v for k, v in terms.items()}, **{"_" + k: mask for k in terms}}
-        out["_reward_terms"] = mask
-        return out
+        # the buffer is fresh every step (_fresh_buffers), so the dict may view it unless rows of it
+        # are rewritten by resets still to come in this step
+        return contract.info_dict(self._infos, mask, copy=copy)
 
     # --- access for adapters and users ---------------------------------------------------------
     def episode(self, i: int) -> Episode:

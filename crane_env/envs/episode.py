@@ -4,23 +4,34 @@ vector environment, so both produce bitwise the same episodes from the same seed
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from ..physics.aerodynamics import effective_area
+from ..physics.dynamics import STATE
 from ..physics.integrators import plan_joint_trajectory
 from ..physics.kinematics import tip_position
+from ..physics.layout import Layout
 from ..physics.params import CraneParams, LoadParams, pack_model
 from ..physics.prng import seed_streams
-from ..physics.wind import N_STREAMS, WindParams, pack_wind
+from ..physics.wind import N_STREAMS, WindParams, wind_parameters
 from ..scenarios import paper_cycle
-from . import task
+from . import contract
 
-__all__ = ["DEFAULT_REWARD_WEIGHTS", "LOAD_RANGES", "EnvOptions", "Episode", "draw_episode", "paper_end_pose"]
+__all__ = [
+    "DEFAULT_REWARD_WEIGHTS",
+    "LOAD_RANGES",
+    "RESET_OPTIONS",
+    "EnvOptions",
+    "Episode",
+    "draw_episode",
+    "paper_end_pose",
+]
 
 SCENARIOS = ("paper", "random")
 AREA_MODES = ("variable", "fixed")
@@ -34,18 +45,14 @@ LOAD_RANGES: dict[str, tuple[float, float]] = {
     "drag_coefficient": (0.8, 1.3),  # -
 }
 
-#: Reward weights: per metre of position error, per rad² of sway, per (rad/s)² of rope swing rate,
-#: per squared change of the normalised action, per step an episode's failure cuts off, and the depth
-#: of the precision well ``1 − exp(−(d / precision_scale)²)`` (``precision_scale`` in m).
+#: Reward weights (:data:`~.contract.REWARD_TERMS`) and parameters (``precision_scale``, m), by name.
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
-    "position": 0.1,
-    "sway": 2.0,
-    "sway_rate": 1.0,
-    "action_change": 0.01,
-    "failure": 5.0,  # above any per-step cost in normal operation, so failing never pays
-    "precision": 1.0,
-    "precision_scale": 0.25,
+    **{t.name: t.weight for t in contract.REWARD_TERMS},
+    **{k: v for k, (v, _) in contract.REWARD_PARAMETERS.items()},
 }
+
+#: Options that ``reset(options=...)`` may override for one episode.
+RESET_OPTIONS = ("scenario", "wind_speed", "wind_direction", "turbulence_intensity", "gusts")
 
 # random scenario: joint ranges for start and target poses, and the clearance of the box above ground
 _RANDOM_R = (8.0, 20.0)
@@ -53,203 +60,244 @@ _RANDOM_THETA = (math.radians(15.0), math.radians(75.0))
 _RANDOM_RHO = (2.0, 15.0)
 _CLEARANCE = 0.5  # m
 
+# the fields of the wind template that other options set (so the template must leave them alone)
+_WIND_OWNED = {
+    "mean_speed": "wind_speed",
+    "mean_direction": "wind_direction",
+    "turbulence_intensity": "turbulence_intensity",
+    "gusts": "gusts",
+}
 
-def _range(
-    value: float | tuple[float, float] | list[float], name: str, lo: float, hi: float
-) -> tuple[float, float]:
+
+def _real(value: Any, name: str) -> float:
+    """A finite real number (Python or numpy, not bool) as a float, or ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}: expected a real number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ValueError(f"{name}: must be finite, got {value!r}")
+    return x
+
+
+def _integer(value: Any, name: str, low: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < low:
+        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _range(value: Any, name: str, lo: float, hi: float) -> tuple[float, float]:
     if isinstance(value, (tuple, list, np.ndarray)):
         if len(value) != 2:
             raise ValueError(f"{name}: expected a value or a (low, high) range, got {value!r}")
-        a, b = float(value[0]), float(value[1])
+        a, b = _real(value[0], name), _real(value[1], name)
     else:
-        a = b = float(value)
-    if not (math.isfinite(a) and math.isfinite(b) and lo <= a <= b <= hi):
+        a = b = _real(value, name)
+    if not (lo <= a <= b <= hi):
         raise ValueError(f"{name}: expected values in [{lo}, {hi}] with low <= high, got {value!r}")
     return a, b
 
 
+def _choice(value: Any, name: str, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name}: expected one of {allowed}, got {value!r}")
+    return str(value)
+
+
 @dataclass(frozen=True)
 class EnvOptions:
-    """Validated options of CraneWind-v0 (see the environment's docstring for their meaning)."""
+    """Validated options of CraneWind-v0 (see the environment's docstring for their meaning).
+
+    The defaults here are the only statement of them. Construction validates and normalises every
+    field (a ``ValueError`` names the field); ``dataclasses.replace`` validates again, which is how a
+    reset's overrides are applied (:meth:`with_reset_options`).
+    """
 
     scenario: str = "paper"
-    wind_speed: tuple[float, float] = (0.0, 20.0)
-    wind_direction: float | None = None
+    wind_speed: tuple[float, float] | float = (0.0, 20.0)  # m/s, a value or a (low, high) range
+    wind_direction: float | None = None  # rad, blowing toward; None: uniform per episode
     turbulence_intensity: float = 0.14
     gusts: bool = True
     relative_wind: bool = True
     effective_area: str = "variable"
     randomize_load: bool = False
-    load: LoadParams = field(default_factory=LoadParams)
-    crane: CraneParams = field(default_factory=CraneParams)
+    load: LoadParams | None = None  # None: LoadParams()
+    crane: CraneParams | None = None  # None: CraneParams()
     observe_wind: bool = True
     max_episode_steps: int = 900
-    max_sway: float = math.radians(30.0)
-    reward_weights: tuple[tuple[str, float], ...] = tuple(DEFAULT_REWARD_WEIGHTS.items())
-    wind: WindParams = field(default_factory=WindParams)
+    max_sway: float = math.radians(30.0)  # rad
+    reward_weights: Mapping[str, float] | tuple[tuple[str, float], ...] | None = None  # None: the defaults
+    wind: WindParams | None = None  # template: length scales, gusts' rate and shape, height profile
     substeps: int = 1  # fixed Dormand–Prince 5 steps per control period
+
+    def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)  # frozen: normalise in place, once
+
+        put("scenario", _choice(self.scenario, "scenario", SCENARIOS))
+        put("wind_speed", _range(self.wind_speed, "wind_speed", 0.0, 60.0))
+        if self.wind_direction is not None:
+            put("wind_direction", _real(self.wind_direction, "wind_direction"))
+        ti = _real(self.turbulence_intensity, "turbulence_intensity")
+        if not 0.0 <= ti <= 1.0:
+            raise ValueError(
+                f"turbulence_intensity: expected a number in [0, 1], got {self.turbulence_intensity!r}"
+            )
+        put("turbulence_intensity", ti)
+        put("effective_area", _choice(self.effective_area, "effective_area", AREA_MODES))
+        for name in ("gusts", "relative_wind", "randomize_load", "observe_wind"):
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{name}: expected True or False, got {value!r}")
+            put(name, bool(value))
+        for name, cls in (("load", LoadParams), ("crane", CraneParams)):
+            value = getattr(self, name)
+            if value is None:
+                put(name, cls())
+            elif not isinstance(value, cls):
+                raise ValueError(f"{name}: expected {cls.__name__} or None, got {value!r}")
+        put("max_episode_steps", _integer(self.max_episode_steps, "max_episode_steps", 1))
+        sway = _real(self.max_sway, "max_sway")
+        if not 0.0 < sway < math.pi / 2:
+            raise ValueError(f"max_sway: expected an angle in (0, π/2) rad, got {self.max_sway!r}")
+        put("max_sway", sway)
+        put("reward_weights", _reward_weights(self.reward_weights))
+        put("substeps", _integer(self.substeps, "substeps", 1))
+        wind = self.wind if self.wind is not None else WindParams()
+        if not isinstance(wind, WindParams):
+            raise ValueError(f"wind: expected WindParams or None, got {wind!r}")
+        # the template carries what the options don't set; the options' own fields win, and a
+        # template that sets them differently is refused rather than silently overridden
+        default = WindParams()
+        for key, option in _WIND_OWNED.items():
+            given = getattr(wind, key)
+            if given != getattr(default, key) and given != getattr(self, option):
+                raise ValueError(
+                    f"wind.{key}: set by the {option}= option, not by the wind template (got {given!r})"
+                )
+        # ... and then cleared to their defaults, so that the template holds only what it owns
+        put("wind", replace(wind, **{key: getattr(default, key) for key in _WIND_OWNED}))
 
     @classmethod
     def create(cls, **kwargs: Any) -> EnvOptions:
         """Validate keyword arguments (ValueError naming the field) and build the options."""
-        scenario = kwargs.pop("scenario", "paper")
-        if scenario not in SCENARIOS:
-            raise ValueError(f"scenario: expected one of {SCENARIOS}, got {scenario!r}")
-        speed = _range(kwargs.pop("wind_speed", (0.0, 20.0)), "wind_speed", 0.0, 60.0)
-        direction = kwargs.pop("wind_direction", None)
-        if direction is not None and not (isinstance(direction, (int, float)) and math.isfinite(direction)):
-            raise ValueError(f"wind_direction: expected None or a finite angle in rad, got {direction!r}")
-        ti = kwargs.pop("turbulence_intensity", 0.14)
-        if not (isinstance(ti, (int, float)) and math.isfinite(ti) and 0 <= ti <= 1):
-            raise ValueError(f"turbulence_intensity: expected a number in [0, 1], got {ti!r}")
-        area = kwargs.pop("effective_area", "variable")
-        if area not in AREA_MODES:
-            raise ValueError(f"effective_area: expected one of {AREA_MODES}, got {area!r}")
-        load = kwargs.pop("load", None) or LoadParams()
-        crane = kwargs.pop("crane", None) or CraneParams()
-        if not isinstance(load, LoadParams):
-            raise ValueError(f"load: expected LoadParams, got {type(load).__name__}")
-        if not isinstance(crane, CraneParams):
-            raise ValueError(f"crane: expected CraneParams, got {type(crane).__name__}")
-        steps = kwargs.pop("max_episode_steps", 900)
-        if not (isinstance(steps, (int, np.integer)) and steps >= 1):
-            raise ValueError(f"max_episode_steps: expected an integer >= 1, got {steps!r}")
-        weights = dict(DEFAULT_REWARD_WEIGHTS)
-        given = kwargs.pop("reward_weights", None) or {}
-        for key, value in dict(given).items():
-            if key not in weights:
-                raise ValueError(f"reward_weights: unknown term {key!r}; terms are {sorted(weights)}")
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"reward_weights: {key} must be a finite weight >= 0, got {value!r}")
-            if key == "precision_scale" and value <= 0:
-                raise ValueError(f"reward_weights: precision_scale must be > 0 m, got {value!r}")
-            weights[key] = float(value)
-        wind = kwargs.pop("wind", None) or WindParams()
-        if not isinstance(wind, WindParams):
-            raise ValueError(f"wind: expected WindParams, got {type(wind).__name__}")
-        substeps = kwargs.pop("substeps", 1)
-        if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
-            raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
-        flags = {}
-        for name in ("gusts", "relative_wind", "randomize_load", "observe_wind"):
-            value = kwargs.pop(name, getattr(cls, name))
-            if not isinstance(value, (bool, np.bool_)):
-                raise ValueError(f"{name}: expected True or False, got {value!r}")
-            flags[name] = bool(value)
-        if kwargs:
-            raise TypeError(f"unexpected keyword arguments: {sorted(kwargs)}")
-        return cls(
-            scenario=scenario,
-            wind_speed=speed,
-            wind_direction=None if direction is None else float(direction),
-            turbulence_intensity=float(ti),
-            effective_area=area,
-            load=load,
-            crane=crane,
-            max_episode_steps=int(steps),
-            reward_weights=tuple(weights.items()),
-            wind=wind,
-            substeps=int(substeps),
-            **flags,
-        )
+        known = {f.name for f in fields(cls)}
+        unknown = set(kwargs) - known
+        if unknown:
+            raise TypeError(f"unexpected keyword arguments: {sorted(unknown)}")
+        return cls(**kwargs)
 
     def with_reset_options(self, options: Mapping[str, Any] | None) -> EnvOptions:
-        """The options for one episode, with the overrides ``reset(options=...)`` allows."""
+        """The options for one episode, with the overrides ``reset(options=...)`` allows
+        (:data:`RESET_OPTIONS`); validated like the constructor's."""
         if not options:
             return self
-        allowed = {"scenario", "wind_speed", "wind_direction", "turbulence_intensity", "gusts"}
-        unknown = set(options) - allowed
+        if not isinstance(options, Mapping):
+            raise ValueError(f"options: expected a dict or None, got {options!r}")
+        unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
-            raise ValueError(f"options: unknown keys {sorted(unknown)}; allowed are {sorted(allowed)}")
-        base = {
-            "scenario": self.scenario,
-            "wind_speed": self.wind_speed,
-            "wind_direction": self.wind_direction,
-            "turbulence_intensity": self.turbulence_intensity,
-            "gusts": self.gusts,
-        }
-        base.update(options)
-        checked = EnvOptions.create(**base)
-        return replace(
-            self,
-            scenario=checked.scenario,
-            wind_speed=checked.wind_speed,
-            wind_direction=checked.wind_direction,
-            turbulence_intensity=checked.turbulence_intensity,
-            gusts=checked.gusts,
-        )
+            raise ValueError(f"options: unknown keys {sorted(unknown)}; allowed are {sorted(RESET_OPTIONS)}")
+        return replace(self, **dict(options))
+
+    # the normalised fields, typed as what __post_init__ made of them
+    @property
+    def load_params(self) -> LoadParams:
+        assert isinstance(self.load, LoadParams)
+        return self.load
+
+    @property
+    def crane_params(self) -> CraneParams:
+        assert isinstance(self.crane, CraneParams)
+        return self.crane
+
+    @property
+    def wind_template(self) -> WindParams:
+        assert isinstance(self.wind, WindParams)
+        return self.wind
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        assert isinstance(self.wind_speed, tuple)
+        return self.wind_speed
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """Reward weights and parameters by name."""
+        return dict(self.reward_weights)  # type: ignore[arg-type]
 
     @cached_property
     def paper_fixed_part(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """What the paper scenario's episodes share with the options' load (computed once; a
         cached_property writes the instance's __dict__, which a frozen dataclass allows)."""
-        return _fixed_part(self, self.load)
+        return _fixed_part(self, self.load_params)
+
+    @property
+    def observation_layout(self) -> Layout:
+        """The observation's table: :data:`~.contract.OBSERVATION`, without the anemometer if not observed."""
+        return contract.OBSERVATION if self.observe_wind else contract.OBSERVATION_NO_WIND
 
     @property
     def observation_size(self) -> int:
-        return task.OBS_DIM if self.observe_wind else task.OBS_DIM_NO_WIND
+        return self.observation_layout.size
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        """One name per observation entry (:data:`~.contract.OBSERVATION`)."""
+        return self.observation_layout.entry_names
 
     def config_array(self) -> np.ndarray:
-        """The shared ``config`` array of the task kernel."""
-        crane = self.crane
-        weights = dict(self.reward_weights)
-        config = np.zeros(task.CONFIG_LEN)
-        config[task.C_MAX_SPEED : task.C_MAX_SPEED + 4] = crane.max_speeds
-        config[task.C_MAX_ACC : task.C_MAX_ACC + 4] = crane.max_accelerations
-        config[task.C_LIM_LO : task.C_LIM_LO + 4] = crane.limits[:, 0]
-        config[task.C_LIM_HI : task.C_LIM_HI + 4] = crane.limits[:, 1]
-        config[task.C_DT] = crane.control_period
-        config[task.C_N_SUB] = self.substeps
-        config[task.C_MAX_STEPS] = self.max_episode_steps
-        config[task.C_MAX_SWAY] = self.max_sway
-        config[task.C_W_POSITION] = weights["position"]
-        config[task.C_W_SWAY] = weights["sway"]
-        config[task.C_W_SWAY_RATE] = weights["sway_rate"]
-        config[task.C_W_ACTION] = weights["action_change"]
-        config[task.C_W_FAILURE] = weights["failure"]
-        config[task.C_W_PRECISION] = weights["precision"]
-        config[task.C_PRECISION_SCALE] = weights["precision_scale"]
-        config[task.C_Z_REF] = self.wind.reference_height
-        config[task.C_SHEAR] = self.wind.shear_exponent
-        config[task.C_OBSERVE_WIND] = 1.0 if self.observe_wind else 0.0
-        low, high = self.observation_bounds(full=True)
-        config[task.C_OBS_LOW : task.C_OBS_LOW + task.OBS_DIM] = low
-        config[task.C_OBS_HIGH : task.C_OBS_HIGH + task.OBS_DIM] = high
+        """The shared ``config`` array of the task kernel (layout :data:`~.contract.CONFIG`)."""
+        crane = self.crane_params
+        config = np.zeros(contract.CONFIG.size)
+
+        def put(name: str, value: Any) -> None:
+            config[contract.CONFIG.slice(name)] = value
+
+        put("max_speed", crane.max_speeds)
+        put("max_acceleration", crane.max_accelerations)
+        put("limit_low", crane.limits[:, 0])
+        put("limit_high", crane.limits[:, 1])
+        put("control_period", crane.control_period)
+        put("substeps", self.substeps)
+        put("max_steps", self.max_episode_steps)
+        put("max_sway", self.max_sway)
+        weights = self.weights
+        for t in contract.REWARD_TERMS:
+            put(f"weight_{t.name}", weights[t.name])
+        for k in contract.REWARD_PARAMETERS:
+            put(k, weights[k])
+        put("reference_height", self.wind_template.reference_height)
+        put("shear_exponent", self.wind_template.shear_exponent)
+        put("observe_wind", 1.0 if self.observe_wind else 0.0)
+        low, high = contract.observation_bounds(crane)
+        put("obs_low", low)
+        put("obs_high", high)
         return config
 
-    def observation_bounds(self, full: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the observation (float64): the joint limits and top speeds of the crane, and
-        generous physical bounds elsewhere (the kernel clips to them; normal operation stays far inside).
+        generous physical bounds elsewhere (the kernel clips to them; normal operation stays far inside)."""
+        return contract.observation_bounds(self.crane_params, self.observation_layout)
 
-        Args:
-            full: all ``OBS_DIM`` entries, even when the anemometer is not observed.
-        """
-        lim = self.crane.limits
-        span = lim[1:, 1] - lim[1:, 0]
-        speeds = np.asarray(self.crane.max_speeds)
-        pi = math.pi
-        high = np.concatenate(
-            (
-                [pi],
-                lim[1:, 1],  # joints
-                speeds,  # joint velocities
-                [pi],
-                span,  # joint errors
-                [100.0] * 3,  # C − target (m)
-                [50.0] * 3,  # v_C (m/s)
-                [pi / 2] * 2,  # sway angles (rad)
-                [100.0] * 2,  # sway rates (rad/s)
-                [1.0] * 6,  # body axes
-                [100.0] * 3,  # ω (rad/s)
-                [1.0],  # time left
-                [100.0] * 2,  # anemometer (m/s)
+
+def _reward_weights(given: Any) -> tuple[tuple[str, float], ...]:
+    """All reward weights and parameters, the defaults overridden by ``given`` (a mapping or pairs)."""
+    weights = dict(DEFAULT_REWARD_WEIGHTS)
+    if given is None:
+        return tuple(weights.items())
+    try:
+        items = dict(given).items()
+    except (TypeError, ValueError):
+        raise ValueError(f"reward_weights: expected a dict of term -> weight, got {given!r}") from None
+    for key, value in items:
+        if key not in weights:
+            raise ValueError(f"reward_weights: unknown term {key!r}; terms are {sorted(weights)}")
+        x = _real(value, f"reward_weights.{key}")
+        if x < 0 or (key in contract.REWARD_PARAMETERS and x <= 0):
+            raise ValueError(
+                f"reward_weights: {key} must be a finite weight >= 0 (a scale > 0), got {value!r}"
             )
-        )
-        low = -high
-        low[1:4] = lim[1:, 0]
-        low[task.O_TIME_LEFT] = 0.0
-        n = task.OBS_DIM if full else self.observation_size
-        return low[:n], high[:n]
+        weights[key] = x
+    return tuple(weights.items())
 
 
 @dataclass(frozen=True)
@@ -282,7 +330,7 @@ class Episode:
         """The wind parameters of this episode (built on demand; resets do not need them)."""
         o = self.options
         return replace(
-            o.wind,
+            o.wind_template,
             mean_speed=self.wind_speed,
             mean_direction=self.wind_direction,
             turbulence_intensity=o.turbulence_intensity,
@@ -343,12 +391,17 @@ def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams)
     raise RuntimeError("could not draw a pose with the load clear of the ground; check the crane's limits")
 
 
+_E = contract.EPISODE
+_S = contract.TASK_STATE
+_Y_QUAT_W = _S.offset("load") + STATE.offset("quaternion")
+
+
 def _episode_array(model: np.ndarray, target: np.ndarray, target_pose: np.ndarray) -> np.ndarray:
-    """The kernel's episode array without its wind block (layout ``task.E_*``)."""
-    episode = np.zeros(task.EPISODE_LEN)
-    episode[task.E_MODEL : task.E_MODEL + model.size] = model
-    episode[task.E_TARGET : task.E_TARGET + 3] = target
-    episode[task.E_TARGET_POSE : task.E_TARGET_POSE + 4] = target_pose
+    """The kernel's episode array without its wind block (layout :data:`~.contract.EPISODE`)."""
+    episode = _E.zeros()
+    episode[_E.slice("model")] = model
+    episode[_E.slice("target")] = target
+    episode[_E.slice("target_pose")] = target_pose
     return episode
 
 
@@ -357,7 +410,7 @@ def _fixed_part(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(start pose, target pose, target, kernel episode array) of the paper scenario: the same every
     episode unless the load is drawn, so the environments compute it once per options."""
-    crane = options.crane
+    crane = options.crane_params
     start = np.asarray(crane.start_pose, dtype=float)
     target_pose = np.array(paper_end_pose(crane), dtype=float)
     target = _hanging_com(target_pose, crane, load)
@@ -369,9 +422,9 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
     """Draw one episode from ``rng`` in a fixed order: seven uniforms (load, wind speed and direction),
     the scenario poses, then the seeds of the wind's streams (the wind itself is drawn period by
     period in the kernel)."""
-    crane = options.crane
+    crane = options.crane_params
     u = rng.random(7)  # always all drawn, so the draws after them line up whatever the options
-    load = options.load
+    load = options.load_params
     if options.randomize_load:
         values = {k: lo + (hi - lo) * x for (k, (lo, hi)), x in zip(LOAD_RANGES.items(), u)}
         load = LoadParams(attach_height=values["height"] / 2, **values)
@@ -386,20 +439,17 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
         start = _random_pose(rng, crane, load)
         target_pose = _random_pose(rng, crane, load)
         target = _hanging_com(target_pose, crane, load)
-    lo, hi = options.wind_speed
+    lo, hi = options.speed_range
     speed = lo + (hi - lo) * u[5]
-    direction = 2 * math.pi * u[6] if options.wind_direction is None else options.wind_direction
+    direction = 2 * math.pi * u[6] if options.wind_direction is None else float(options.wind_direction)
     streams = seed_streams(rng, N_STREAMS)
-    w = options.wind
-    wind = pack_wind(
-        speed,
-        direction,
-        options.turbulence_intensity,
-        *w.length_scales,
-        w.gust_rate if options.gusts else 0.0,
-        *w.gust_amplitude,
-        w.gust_duration,
+    wind = wind_parameters(
+        options.wind_template,
         crane.control_period,
+        mean_speed=speed,
+        mean_direction=direction,
+        turbulence_intensity=options.turbulence_intensity,
+        gusts=options.gusts,
     )
 
     if fixed_part is not None and options.effective_area == "variable":
@@ -412,10 +462,10 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
             )
         model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
         episode = _episode_array(model, target, target_pose)
-    episode[task.E_WIND : task.E_WIND + wind.size] = wind
-    state = np.zeros(task.STATE_LEN)
-    state[task.S_Y + 4] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
-    state[task.S_Q : task.S_Q + 4] = start
+    episode[_E.slice("wind")] = wind
+    state = _S.zeros()
+    state[_Y_QUAT_W] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
+    state[_S.slice("joints")] = start
     return Episode(
         load,
         start.copy(),

@@ -17,17 +17,19 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
+from .contract import unbatch_info
 from .crane_wind_vector import CraneWindVectorEnv
 
 __all__ = ["CraneWindSB3VecEnv"]
-
-#: Scalars of the final info copied into SB3's per-environment info dict when an episode ends.
-_FINAL_KEYS = ("failure", "position_error", "sway_angle", "time")
 
 
 class CraneWindSB3VecEnv(VecEnv):
     """SB3 ``VecEnv`` over the native vector environment (SB3 semantics: auto-reset in the same step,
     ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` on episode end).
+
+    Every sub-environment's info is the single environment's dict (on an episode end, the last step's;
+    the new episode's first info is in ``reset_infos``), so a wrapper or reference controller sees the
+    same info here as on a plain Gymnasium loop.
 
     Args:
         num_envs: number of environments.
@@ -43,10 +45,10 @@ class CraneWindSB3VecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
         options = None if all(not o for o in self._options) else list(self._options)
-        obs, _ = self.venv.reset(seed=seeds, options=options)
+        obs, infos = self.venv.reset(seed=seeds, options=options)
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self.reset_infos = [unbatch_info(infos, i) for i in range(self.num_envs)]
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -55,10 +57,10 @@ class CraneWindSB3VecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, terminated, truncated, infos = self.venv.step(self._actions)
         dones = terminated | truncated
-        out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        out = [unbatch_info(infos, i) for i in range(self.num_envs)]
         for i in np.flatnonzero(dones):
-            final = infos["final_info"][i]
-            out[i] = {key: final[key] for key in _FINAL_KEYS}
+            self.reset_infos[i] = out[i]  # SAME_STEP: the top-level info is the new episode's first
+            out[i] = unbatch_info(infos["final_info"], i)
             out[i]["terminal_observation"] = infos["final_obs"][i]
             out[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         return obs, rewards.astype(np.float32), dones, out

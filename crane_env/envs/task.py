@@ -2,19 +2,21 @@
 
 Everything here is a numba function over flat arrays, so the single environment, the native vector
 environment and any user loop run the *same* compiled step (a batch of one is the single env). The
-layouts below are the contract between this kernel and the Python classes.
+arrays' layouts are the tables of :mod:`.contract`; the offsets below are derived from them (numba
+compiles module-level ints in as constants, so naming them costs nothing).
 
 Per-environment arrays:
 
-* ``state`` (``STATE_LEN``, mutable): physics state y, joints q, joint velocities qd, previous action,
-  step count, last height of the load's centre, the wind process and its value for the current period;
-* ``episode`` (``EPISODE_LEN``, constant over an episode): packed model (load, drag options), target
-  point, target joint pose, packed wind parameters;
+* ``state`` (:data:`~.contract.TASK_STATE`, mutable): the load's physics state, joints, joint
+  velocities, previous action, step count, last height of the load's centre, the wind process and
+  its value for the current period;
+* ``episode`` (:data:`~.contract.EPISODE`, constant over an episode): packed model, target point,
+  target joint pose, packed wind parameters;
 * ``streams`` (``N_STREAMS``, uint64): the random streams of the episode's wind process, seeded at reset;
-* ``scratch`` (``SCRATCH_LEN``): workspace, so the hot path allocates nothing.
+* ``scratch`` (:data:`~.contract.SCRATCH`): workspace, so the hot path allocates nothing.
 
-Shared ``config`` (``CONFIG_LEN``): drive limits, control period, sub-steps, episode length, sway
-limit, reward weights, wind profile, whether the anemometer is observed.
+Shared ``config`` (:data:`~.contract.CONFIG`): drive limits, control period, sub-steps, episode
+length, sway limit, reward weights, wind profile, whether the anemometer is observed, bounds.
 """
 
 from __future__ import annotations
@@ -40,17 +42,12 @@ from ..physics.dynamics import (
     OBS_TIP,
     OBS_VEL_C,
     STATE_SIZE,
+    Y_OMEGA,
     observe,
     rhs,
 )
-from ..physics.integrators import (
-    DP5_SCRATCH_ROWS,
-    FAIL_NONE,
-    FAIL_NONFINITE,
-    FAIL_SLACK,
-    FAIL_SWAY_LIMIT,
-    dp5_period,
-)
+from ..physics.failures import FAIL_GROUND, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY
+from ..physics.integrators import DP5_SCRATCH_ROWS, dp5_period
 from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
 from ..physics.wind import (
     N_STREAMS,
@@ -61,113 +58,112 @@ from ..physics.wind import (
     wind_at,
     wind_start,
 )
+from .contract import (
+    CONFIG,
+    EPISODE,
+    INFO,
+    INFO_MEASUREMENTS_END,
+    OBSERVATION,
+    OBSERVATION_NO_WIND,
+    SCRATCH,
+    TASK_STATE,
+)
 
 # --- state -------------------------------------------------------------------------------------
-S_Y = 0
-S_Q = S_Y + STATE_SIZE
-S_QD = S_Q + 4
-S_PREV_ACTION = S_QD + 4
-S_STEP = S_PREV_ACTION + 4
-S_Z_LOAD = S_STEP + 1
-S_WIND_PROC = S_Z_LOAD + 1  # the wind process (physics.wind WS_* layout)
-S_WIND_NOW = S_WIND_PROC + WIND_STATE_SIZE  # wind at the reference height over the current period (m/s)
-STATE_LEN = S_WIND_NOW + 3
+S_Y = TASK_STATE.offset("load")
+S_Q = TASK_STATE.offset("joints")
+S_QD = TASK_STATE.offset("joint_velocities")
+S_PREV_ACTION = TASK_STATE.offset("previous_action")
+S_STEP = TASK_STATE.offset("step")
+S_Z_LOAD = TASK_STATE.offset("load_height")
+S_WIND_PROC = TASK_STATE.offset("wind_process")
+S_WIND_NOW = TASK_STATE.offset("wind_now")
+STATE_LEN = TASK_STATE.size
 
 # --- episode -----------------------------------------------------------------------------------
-E_MODEL = 0
-E_TARGET = E_MODEL + MODEL_SIZE
-E_TARGET_POSE = E_TARGET + 3
-E_WIND = E_TARGET_POSE + 4  # packed wind parameters (physics.wind WP_* layout)
-EPISODE_LEN = E_WIND + WIND_PARAMS_SIZE
+E_MODEL = EPISODE.offset("model")
+E_TARGET = EPISODE.offset("target")
+E_TARGET_POSE = EPISODE.offset("target_pose")
+E_WIND = EPISODE.offset("wind")
+EPISODE_LEN = EPISODE.size
 
 # --- config ------------------------------------------------------------------------------------
-C_MAX_SPEED = 0
-C_MAX_ACC = 4
-C_LIM_LO = 8
-C_LIM_HI = 12
-C_DT = 16
-C_N_SUB = 17
-C_MAX_STEPS = 18
-C_MAX_SWAY = 19
-C_W_POSITION = 20
-C_W_SWAY = 21
-C_W_SWAY_RATE = 22
-C_W_ACTION = 23
-C_Z_REF = 24
-C_SHEAR = 25
-C_OBSERVE_WIND = 26
-C_W_FAILURE = 27
-C_W_PRECISION = 28
-C_PRECISION_SCALE = 29
-C_OBS_LOW = 30  # observation bounds (the space's), OBS_DIM values each
-C_OBS_HIGH = C_OBS_LOW + 34
-CONFIG_LEN = C_OBS_HIGH + 34
+C_MAX_SPEED = CONFIG.offset("max_speed")
+C_MAX_ACC = CONFIG.offset("max_acceleration")
+C_LIM_LO = CONFIG.offset("limit_low")
+C_LIM_HI = CONFIG.offset("limit_high")
+C_DT = CONFIG.offset("control_period")
+C_N_SUB = CONFIG.offset("substeps")
+C_MAX_STEPS = CONFIG.offset("max_steps")
+C_MAX_SWAY = CONFIG.offset("max_sway")
+C_W_POSITION = CONFIG.offset("weight_position")
+C_W_SWAY = CONFIG.offset("weight_sway")
+C_W_SWAY_RATE = CONFIG.offset("weight_sway_rate")
+C_W_ACTION = CONFIG.offset("weight_action_change")
+C_W_FAILURE = CONFIG.offset("weight_failure")
+C_W_PRECISION = CONFIG.offset("weight_precision")
+C_PRECISION_SCALE = CONFIG.offset("precision_scale")
+C_Z_REF = CONFIG.offset("reference_height")
+C_SHEAR = CONFIG.offset("shear_exponent")
+C_OBSERVE_WIND = CONFIG.offset("observe_wind")
+C_OBS_LOW = CONFIG.offset("obs_low")
+C_OBS_HIGH = CONFIG.offset("obs_high")
+CONFIG_LEN = CONFIG.size
 
 # --- info buffer (float64, SI units, world frame) ------------------------------------------------
-I_TIME = 0
-I_JOINTS = 1
-I_JOINT_VEL = 5
-I_TIP = 9
-I_ATTACH = 12
-I_COM = 15
-I_VEL_C = 18
-I_BRYANT = 21
-I_OMEGA = 24
-I_SWAY = 27
-I_TENSION = 28
-I_WIND = 29  # wind velocity at the load during the step just taken
-I_FORCE = 32
-I_AREA = 35
-I_TARGET = 36
-I_POS_ERR = 39
-I_R_POSITION = 40
-I_R_SWAY = 41
-I_R_SWAY_RATE = 42
-I_R_ACTION = 43
-I_R_FAILURE = 44
-I_R_PRECISION = 45
-I_REWARD = 46
-I_ANEMOMETER = 47  # wind at the boom tip, as read now
-I_FAILURE = 50
-INFO_LEN = 51
+I_TIME = INFO.offset("time")
+I_JOINTS = INFO.offset("joints")
+I_JOINT_VEL = INFO.offset("joint_velocities")
+I_TIP = INFO.offset("tip")
+I_ATTACH = INFO.offset("attachment")
+I_COM = INFO.offset("load_com")
+I_VEL_C = INFO.offset("load_velocity")
+I_BRYANT = INFO.offset("bryant")
+I_OMEGA = INFO.offset("omega")
+I_SWAY = INFO.offset("sway_angle")
+I_TENSION = INFO.offset("cable_tension")
+I_WIND = INFO.offset("wind_velocity")
+I_ANEMOMETER = INFO.offset("anemometer")
+I_FORCE = INFO.offset("wind_force")
+I_AREA = INFO.offset("effective_area")
+I_TARGET = INFO.offset("target")
+I_POS_ERR = INFO.offset("position_error")
+I_MEASURED_END = INFO_MEASUREMENTS_END
+I_R_POSITION = INFO.offset("reward_position")
+I_R_SWAY = INFO.offset("reward_sway")
+I_R_SWAY_RATE = INFO.offset("reward_sway_rate")
+I_R_ACTION = INFO.offset("reward_action_change")
+I_R_FAILURE = INFO.offset("reward_failure")
+I_R_PRECISION = INFO.offset("reward_precision")
+I_REWARD = INFO.offset("reward")
+I_FAILURE = INFO.offset("failure")
+INFO_LEN = INFO.size
 
 # --- observation (float32) ---------------------------------------------------------------------
-O_JOINTS = 0
-O_JOINT_VEL = 4
-O_JOINT_ERR = 8
-O_POS_ERR = 12
-O_VEL = 15
-O_SWAY = 18
-O_SWAY_RATE = 20
-O_BODY_Z = 22
-O_BODY_X = 25
-O_OMEGA = 28
-O_TIME_LEFT = 31
-O_ANEMOMETER = 32
-OBS_DIM_NO_WIND = 32
-OBS_DIM = 34
+O_JOINTS = OBSERVATION.offset("joints")
+O_JOINT_VEL = OBSERVATION.offset("joint_rates")
+O_JOINT_ERR = OBSERVATION.offset("joint_errors")
+O_POS_ERR = OBSERVATION.offset("com_error")
+O_VEL = OBSERVATION.offset("com_velocity")
+O_SWAY = OBSERVATION.offset("sway")
+O_SWAY_RATE = OBSERVATION.offset("sway_rate")
+O_BODY_Z = OBSERVATION.offset("body_z")
+O_BODY_X = OBSERVATION.offset("body_x")
+O_OMEGA = OBSERVATION.offset("omega")
+O_TIME_LEFT = OBSERVATION.offset("time_left")
+O_ANEMOMETER = OBSERVATION.offset("anemometer")
+OBS_DIM_NO_WIND = OBSERVATION_NO_WIND.size
+OBS_DIM = OBSERVATION.size
 
-# --- failures ----------------------------------------------------------------------------------
-FAIL_SWAY = 4
-FAIL_GROUND = 5
-BAD_ACTION = -1
-#: Names reported in ``info["failure"]``.
-FAILURE_NAMES: dict[int, str | None] = {
-    FAIL_NONE: None,
-    FAIL_SLACK: "slack_rope",
-    FAIL_NONFINITE: "non_finite",
-    FAIL_SWAY_LIMIT: "sway",
-    FAIL_SWAY: "sway",
-    FAIL_GROUND: "ground",
-}
+BAD_ACTION = -1  # step_one's code for a non-finite action (nothing was changed)
 
 # --- scratch -----------------------------------------------------------------------------------
-_K = 0  # integrator stages, DP5_SCRATCH_ROWS × STATE_SIZE
-_AUX = _K + DP5_SCRATCH_ROWS * STATE_SIZE
-_QDD = _AUX + AUX_SIZE
-_WIND = _QDD + 4
-_PHYS = _WIND + 3
-SCRATCH_LEN = _PHYS + OBS_SIZE
+_K = SCRATCH.offset("stages")
+_AUX = SCRATCH.offset("aux")
+_QDD = SCRATCH.offset("qdd")
+_WIND = SCRATCH.offset("wind")
+_PHYS = SCRATCH.offset("measurement")
+SCRATCH_LEN = SCRATCH.size
 
 
 @njit(cache=True, error_model="numpy")
@@ -218,7 +214,7 @@ def _measure(
         info[I_COM + i] = phys[OBS_COM + i]
         info[I_VEL_C + i] = phys[OBS_VEL_C + i]
         info[I_BRYANT + i] = phys[OBS_BRYANT + i]
-        info[I_OMEGA + i] = y[8 + i]
+        info[I_OMEGA + i] = y[Y_OMEGA + i]
         info[I_WIND + i] = wind_load[i]
         info[I_FORCE + i] = aux[AUX_FORCE + i]
         info[I_TARGET + i] = episode[E_TARGET + i]
@@ -258,7 +254,7 @@ def _measure(
         obs[O_VEL + i] = phys[OBS_VEL_C + i]
         obs[O_BODY_Z + i] = rot[3 * i + 2]
         obs[O_BODY_X + i] = rot[3 * i]
-        obs[O_OMEGA + i] = y[8 + i]
+        obs[O_OMEGA + i] = y[Y_OMEGA + i]
     obs[O_TIME_LEFT] = (max_steps - step) / max_steps
     if config[C_OBSERVE_WIND] > 0.5:
         obs[O_ANEMOMETER] = info[I_ANEMOMETER]
@@ -276,9 +272,7 @@ def _measure(
             obs[i] = config[C_OBS_HIGH + i]
         elif x < config[C_OBS_LOW + i]:
             obs[i] = config[C_OBS_LOW + i]
-    for i in range(I_R_POSITION):  # the measurements (the reward terms come later)
-        poison += info[i] * 0.0
-    for i in range(I_ANEMOMETER, I_ANEMOMETER + 3):
+    for i in range(I_MEASURED_END):  # the measurements (the reward terms come later)
         poison += info[i] * 0.0
     if poison != 0.0:
         return FAIL_NONFINITE
@@ -363,7 +357,7 @@ def step_one(
 ) -> tuple[float, int]:
     """Advance one control period under ``action`` (4 normalised commands, clipped to [−1, 1]).
 
-    Returns ``(reward, code)``: code 0 is a normal step, > 0 a failure (``FAILURE_NAMES``) that ends the
+    Returns ``(reward, code)``: code 0 is a normal step, > 0 a failure (``physics.failures``) that ends the
     episode, ``BAD_ACTION`` (−1) a non-finite action, in which case nothing at all was changed.
     """
     for i in range(4):
@@ -439,17 +433,23 @@ def step_one(
     r_sway = -config[C_W_SWAY] * info[I_SWAY] * info[I_SWAY]
     r_rate = -config[C_W_SWAY_RATE] * swing_rate * swing_rate
     r_act = -config[C_W_ACTION] * change
-    # failing must never pay: charge every step the failure cuts off at the failure weight
-    r_fail = -config[C_W_FAILURE] * (config[C_MAX_STEPS] - state[S_STEP]) if code > 0 else 0.0
     # a well a few decimetres wide around the target: the linear term alone barely cares about the
     # last decimetre, which is what placing a load is about
     scaled = info[I_POS_ERR] / config[C_PRECISION_SCALE]
     r_prec = -config[C_W_PRECISION] * (1.0 - math.exp(-scaled * scaled))
-    reward = r_pos + r_sway + r_rate + r_act + r_fail + r_prec
-    if not math.isfinite(reward):
-        reward = 0.0
+    if not math.isfinite(r_pos + r_sway + r_rate + r_act + r_prec):
+        # a non-finite state is a failure like any other: it ends the episode and costs the steps it
+        # cuts off; the terms it made meaningless count as 0
         if code == FAIL_NONE:
             code = FAIL_NONFINITE
+        r_pos = r_pos if math.isfinite(r_pos) else 0.0
+        r_sway = r_sway if math.isfinite(r_sway) else 0.0
+        r_rate = r_rate if math.isfinite(r_rate) else 0.0
+        r_act = r_act if math.isfinite(r_act) else 0.0
+        r_prec = r_prec if math.isfinite(r_prec) else 0.0
+    # failing must never pay: charge every step the failure cuts off at the failure weight
+    r_fail = -config[C_W_FAILURE] * (config[C_MAX_STEPS] - state[S_STEP]) if code > 0 else 0.0
+    reward = r_pos + r_sway + r_rate + r_act + r_fail + r_prec
     info[I_R_POSITION] = r_pos
     info[I_R_SWAY] = r_sway
     info[I_R_SWAY_RATE] = r_rate
@@ -512,7 +512,6 @@ __all__ = [
     "BAD_ACTION",
     "CONFIG_LEN",
     "EPISODE_LEN",
-    "FAILURE_NAMES",
     "INFO_LEN",
     "N_STREAMS",
     "OBS_DIM",

@@ -1,11 +1,8 @@
 """Newton–Euler dynamics of the box load on an inextensible rope (MODEL.md §2).
 
-State (``STATE_SIZE`` = 11, world frame, z up)::
-
-    0, 1   ξ, η      horizontal components of the cable vector s = P − Ω (m)
-    2, 3   ξ̇, η̇      their rates (m/s)
-    4..7   q         unit quaternion (w, x, y, z) of the load, body to world
-    8..10  ω         angular velocity of the load (rad/s, world frame)
+State (the table :data:`STATE`, 11 values, world frame, z up): the horizontal components ξ, η of
+the cable vector s = P − Ω (m) and their rates (m/s), the load's unit quaternion (w, x, y, z), body
+to world, and its angular velocity ω (rad/s, world frame).
 
 The third cable component is not a state: ``ζ = −√(ρ² − ξ² − η²)`` (P hangs below Ω), so the rope
 constraint ``|s| = ρ(t)`` holds exactly at every instant and cannot drift (minimal coordinates).
@@ -26,6 +23,7 @@ from numba import njit
 from .actuators import joint_at
 from .aerodynamics import drag
 from .kinematics import tip_state
+from .layout import Field, Layout
 from .params import M_ATTACH, M_G, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0
 from .rotation import bryant_angles, quat_derivative, quat_rotation
 
@@ -36,7 +34,14 @@ __all__ = [
     "AUX_TENSION",
     "MAX_MODEL_SWAY",
     "OBS_SIZE",
+    "STATE",
     "STATE_SIZE",
+    "Y_CABLE",
+    "Y_CABLE_RATE",
+    "Y_QUAT",
+    "Y_OMEGA",
+    "AUX",
+    "MEASUREMENT",
     "cable_vector",
     "mechanical_energy",
     "observe",
@@ -44,24 +49,62 @@ __all__ = [
     "sway_margin",
 ]
 
-STATE_SIZE = 11
-# auxiliary outputs of one right-hand-side call
-AUX_TENSION = 0  # rope tension λ (N); negative means the rope would push (slack)
-AUX_FORCE = 1  # wind force (N, world), 3 values
-AUX_AREA = 4  # effective area used (m²)
-AUX_SIZE = 5
+#: The load's state (world frame, z up). The third cable component is not a state (see above).
+STATE = Layout(
+    "load state",
+    [
+        Field("cable", 2, "m", "horizontal components ξ, η of the cable vector s = P − Ω", ("xi", "eta")),
+        Field("cable_rate", 2, "m/s", "their rates ξ̇, η̇", ("xi_rate", "eta_rate")),
+        Field("quaternion", 4, "-", "unit quaternion (w, x, y, z), body to world", ("qw", "qx", "qy", "qz")),
+        Field("omega", 3, "rad/s", "angular velocity of the load, world frame"),
+    ],
+)
+Y_CABLE = STATE.offset("cable")
+Y_CABLE_RATE = STATE.offset("cable_rate")
+Y_QUAT = STATE.offset("quaternion")
+Y_OMEGA = STATE.offset("omega")
+STATE_SIZE = STATE.size
 
-# layout of observe()'s output
-OBS_TIP = 0  # boom tip Ω (m)
-OBS_ATTACH = 3  # attachment point P (m)
-OBS_COM = 6  # centre of mass C (m)
-OBS_VEL_P = 9  # velocity of P (m/s)
-OBS_VEL_C = 12  # velocity of C (m/s)
-OBS_BRYANT = 15  # Bryant angles Ψ, ϑ, Φ (rad)
-OBS_SWAY = 18  # angle between the rope and the downward vertical (rad)
-OBS_CABLE = 19  # cable vector s = P − Ω (m), 3 values, then its rate ṡ (m/s), 3 values
-OBS_ROT = 25  # rotation body → world, row by row (9 values)
-OBS_SIZE = 34
+#: Auxiliary outputs of one right-hand-side call.
+AUX = Layout(
+    "rhs outputs",
+    [
+        Field("tension", 1, "N", "rope tension λ; negative means the rope would push (slack)"),
+        Field("wind_force", 3, "N", "wind force on the load, world frame"),
+        Field("effective_area", 1, "m²", "projected area the wind sees"),
+    ],
+)
+AUX_TENSION = AUX.offset("tension")
+AUX_FORCE = AUX.offset("wind_force")
+AUX_AREA = AUX.offset("effective_area")
+AUX_SIZE = AUX.size
+
+#: What :func:`observe` measures of a state.
+MEASUREMENT = Layout(
+    "measurement",
+    [
+        Field("tip", 3, "m", "boom tip Ω"),
+        Field("attachment", 3, "m", "attachment point P"),
+        Field("com", 3, "m", "centre of mass C"),
+        Field("attachment_velocity", 3, "m/s", "velocity of P"),
+        Field("com_velocity", 3, "m/s", "velocity of C"),
+        Field("bryant", 3, "rad", "Bryant angles Ψ, ϑ, Φ", ("psi", "vartheta", "phi")),
+        Field("sway", 1, "rad", "angle between the rope and the downward vertical"),
+        Field("cable", 3, "m", "cable vector s = P − Ω"),
+        Field("cable_rate", 3, "m/s", "its rate ṡ"),
+        Field("rotation", 9, "-", "rotation body → world, row by row: R_ij at 3·i + j"),
+    ],
+)
+OBS_TIP = MEASUREMENT.offset("tip")
+OBS_ATTACH = MEASUREMENT.offset("attachment")
+OBS_COM = MEASUREMENT.offset("com")
+OBS_VEL_P = MEASUREMENT.offset("attachment_velocity")
+OBS_VEL_C = MEASUREMENT.offset("com_velocity")
+OBS_BRYANT = MEASUREMENT.offset("bryant")
+OBS_SWAY = MEASUREMENT.offset("sway")
+OBS_CABLE = MEASUREMENT.offset("cable")  # the rate follows it: OBS_CABLE + 3
+OBS_ROT = MEASUREMENT.offset("rotation")
+OBS_SIZE = MEASUREMENT.size
 
 
 #: Largest sway the minimal coordinates are trusted to (rad): (ξ, η) are singular at the horizontal.
@@ -72,13 +115,14 @@ _SIN2_MAX_SWAY = math.sin(MAX_MODEL_SWAY) ** 2
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def sway_margin(y: np.ndarray, rho: float) -> float:
     """``ρ²·sin²(MAX_MODEL_SWAY) − ξ² − η²`` (m²): positive while the rope is inside the model's range."""
-    return rho * rho * _SIN2_MAX_SWAY - y[0] * y[0] - y[1] * y[1]
+    return rho * rho * _SIN2_MAX_SWAY - y[Y_CABLE] * y[Y_CABLE] - y[Y_CABLE + 1] * y[Y_CABLE + 1]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
     """Cable vector s = P − Ω and its rate from the minimal coordinates (NaN once |(ξ, η)| >= ρ)."""
-    xi, eta, dxi, deta = y[0], y[1], y[2], y[3]
+    xi, eta = y[Y_CABLE], y[Y_CABLE + 1]
+    dxi, deta = y[Y_CABLE_RATE], y[Y_CABLE_RATE + 1]
     zz = rho * rho - xi * xi - eta * eta
     if not zz > 0.0:
         nan = math.nan
@@ -150,8 +194,8 @@ def rhs(
     ddrho = qdd[3]
     tip = tip_state(phi, r, th, dphi, dr, dth, qdd[0], qdd[1], qdd[2], model[M_R0], model[M_H0])
     sx, sy, sz, dsx, dsy, dsz = cable_vector(y, rho, drho)
-    rot = quat_rotation(y[4], y[5], y[6], y[7])
-    wx, wy, wz = y[8], y[9], y[10]
+    rot = quat_rotation(y[Y_QUAT], y[Y_QUAT + 1], y[Y_QUAT + 2], y[Y_QUAT + 3])
+    wx, wy, wz = y[Y_OMEGA], y[Y_OMEGA + 1], y[Y_OMEGA + 2]
     h = model[M_ATTACH]
     ux, uy, uz = h * rot[2], h * rot[5], h * rot[8]  # C → P, i.e. R·(0, 0, h)
 
@@ -187,14 +231,14 @@ def rhs(
     c = rho * ddrho + drho * drho - (dsx * dsx + dsy * dsy + dsz * dsz)
     lam = (sx * ax_ + sy * ay_ + sz * az_ - c) / (sx * bx + sy * by + sz * bz)
 
-    dy[0] = dsx
-    dy[1] = dsy
-    dy[2] = ax_ - lam * bx
-    dy[3] = ay_ - lam * by
-    quat_derivative(y[4:8], y[8:11], dy[4:8])
-    dy[8] = a0x - lam * kx
-    dy[9] = a0y - lam * ky
-    dy[10] = a0z - lam * kz
+    dy[Y_CABLE] = dsx
+    dy[Y_CABLE + 1] = dsy
+    dy[Y_CABLE_RATE] = ax_ - lam * bx
+    dy[Y_CABLE_RATE + 1] = ay_ - lam * by
+    quat_derivative(y[Y_QUAT : Y_QUAT + 4], y[Y_OMEGA : Y_OMEGA + 3], dy[Y_QUAT : Y_QUAT + 4])
+    dy[Y_OMEGA] = a0x - lam * kx
+    dy[Y_OMEGA + 1] = a0y - lam * ky
+    dy[Y_OMEGA + 2] = a0z - lam * kz
     aux[AUX_TENSION] = lam
     aux[AUX_FORCE] = fx
     aux[AUX_FORCE + 1] = fy
@@ -219,10 +263,10 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
     """
     tip = tip_state(q[0], q[1], q[2], qd[0], qd[1], qd[2], 0.0, 0.0, 0.0, model[M_R0], model[M_H0])
     sx, sy, sz, dsx, dsy, dsz = cable_vector(y, q[3], qd[3])
-    rot = quat_rotation(y[4], y[5], y[6], y[7])
+    rot = quat_rotation(y[Y_QUAT], y[Y_QUAT + 1], y[Y_QUAT + 2], y[Y_QUAT + 3])
     h = model[M_ATTACH]
     u = (h * rot[2], h * rot[5], h * rot[8])
-    wxu = _cross(y[8], y[9], y[10], u[0], u[1], u[2])
+    wxu = _cross(y[Y_OMEGA], y[Y_OMEGA + 1], y[Y_OMEGA + 2], u[0], u[1], u[2])
     s = (sx, sy, sz)
     ds = (dsx, dsy, dsz)
     for i in range(3):
@@ -246,10 +290,12 @@ def mechanical_energy(y: np.ndarray, obs: np.ndarray, model: np.ndarray) -> floa
     Args:
         y: state; obs: its :func:`observe` output; model: packed parameters.
     """
-    rot = quat_rotation(y[4], y[5], y[6], y[7])
+    rot = quat_rotation(y[Y_QUAT], y[Y_QUAT + 1], y[Y_QUAT + 2], y[Y_QUAT + 3])
     jx, jy, jz = _body_inverse_inertia(model)
-    lx, ly, lz = _body_diag_apply(rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, y[8], y[9], y[10])
+    lx, ly, lz = _body_diag_apply(
+        rot, 1.0 / jx, 1.0 / jy, 1.0 / jz, y[Y_OMEGA], y[Y_OMEGA + 1], y[Y_OMEGA + 2]
+    )
     m = model[M_MASS]
     v = obs[OBS_VEL_C : OBS_VEL_C + 3]
-    rot_ke = 0.5 * (y[8] * lx + y[9] * ly + y[10] * lz)
+    rot_ke = 0.5 * (y[Y_OMEGA] * lx + y[Y_OMEGA + 1] * ly + y[Y_OMEGA + 2] * lz)
     return 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + rot_ke + m * model[M_G] * obs[OBS_COM + 2]

@@ -35,6 +35,7 @@ from .dynamics import (
     rhs_inline,
     sway_margin,
 )
+from .failures import FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY_LIMIT, FAILURE_NAMES
 
 __all__ = [
     "DP5_SCRATCH_ROWS",
@@ -52,17 +53,6 @@ __all__ = [
     "rollout_fixed",
     "rollout_rk4",
 ]
-
-FAIL_NONE = 0
-FAIL_SLACK = 1
-FAIL_NONFINITE = 2
-FAIL_SWAY_LIMIT = 3
-FAILURE_NAMES = {
-    FAIL_NONE: None,
-    FAIL_SLACK: "slack_rope",
-    FAIL_NONFINITE: "non_finite",
-    FAIL_SWAY_LIMIT: "sway_limit",
-}
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})

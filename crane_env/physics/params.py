@@ -11,8 +11,11 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .layout import Field, Layout
+
 __all__ = [
     "JOINT_NAMES",
+    "MODEL",
     "MODEL_SIZE",
     "M_ATTACH",
     "M_CD",
@@ -34,20 +37,42 @@ __all__ = [
 #: Joint order used everywhere: slew φ (rad), telescope r (m), luff θ (rad, from vertical), winch ρ (m).
 JOINT_NAMES: tuple[str, str, str, str] = ("slew", "telescope", "luff", "winch")
 
-# Layout of the packed model array read by the numba core.
-M_MASS = 0  # load mass m (kg)
-M_LEN_A = 1  # box length a along body x (m)
-M_LEN_B = 2  # box width b along body y (m)
-M_LEN_C = 3  # box height c along body z (m)
-M_ATTACH = 4  # attachment offset h of P above C along body z (m)
-M_CD = 5  # drag coefficient (-)
-M_RHO_AIR = 6  # air density (kg/m³)
-M_G = 7  # gravitational acceleration (m/s²)
-M_R0 = 8  # boom foot behind the slewing axis (m)
-M_H0 = 9  # boom foot height (m)
-M_RELATIVE = 10  # 1.0: drag on wind relative to the load; 0.0: on the absolute wind (paper)
-M_FIXED_AREA = 11  # < 0: variable effective area; >= 0: this fixed area (m²)
-MODEL_SIZE = 12
+#: The packed model array the numba core reads (:func:`pack_model`).
+MODEL = Layout(
+    "model",
+    [
+        Field("mass", 1, "kg", "load mass m"),
+        Field("length", 1, "m", "box length a along body x"),
+        Field("width", 1, "m", "box width b along body y"),
+        Field("height", 1, "m", "box height c along body z"),
+        Field("attach_height", 1, "m", "attachment offset h of P above C along body z"),
+        Field("drag_coefficient", 1, "-", "drag coefficient C_D"),
+        Field("air_density", 1, "kg/m³", "air density"),
+        Field("gravity", 1, "m/s²", "gravitational acceleration"),
+        Field("boom_foot_offset", 1, "m", "R0, boom foot behind the slewing axis"),
+        Field("boom_foot_height", 1, "m", "H0, boom foot height"),
+        Field(
+            "relative_wind",
+            1,
+            "-",
+            "1: drag on the wind relative to the load; 0: on the absolute wind (paper)",
+        ),
+        Field("fixed_area", 1, "m²", "< 0: variable effective area; >= 0: this fixed area"),
+    ],
+)
+M_MASS = MODEL.offset("mass")
+M_LEN_A = MODEL.offset("length")
+M_LEN_B = MODEL.offset("width")
+M_LEN_C = MODEL.offset("height")
+M_ATTACH = MODEL.offset("attach_height")
+M_CD = MODEL.offset("drag_coefficient")
+M_RHO_AIR = MODEL.offset("air_density")
+M_G = MODEL.offset("gravity")
+M_R0 = MODEL.offset("boom_foot_offset")
+M_H0 = MODEL.offset("boom_foot_height")
+M_RELATIVE = MODEL.offset("relative_wind")
+M_FIXED_AREA = MODEL.offset("fixed_area")
+MODEL_SIZE = MODEL.size
 
 
 def _require(condition: bool, name: str, message: str) -> None:

@@ -218,19 +218,31 @@ def pack_wind(
     return out
 
 
-def wind_parameters(params: WindParams, dt: float) -> np.ndarray:
-    """:func:`pack_wind` for a :class:`WindParams`."""
+def wind_parameters(
+    params: WindParams,
+    dt: float,
+    *,
+    mean_speed: float | None = None,
+    mean_direction: float | None = None,
+    turbulence_intensity: float | None = None,
+    gusts: bool | None = None,
+) -> np.ndarray:
+    """:func:`pack_wind` for a :class:`WindParams`, stepped every ``dt`` (s).
+
+    The keyword arguments replace the template's fields of the same name without building a new
+    dataclass (an environment's reset draws the mean wind per episode); they must already be valid.
+    """
     lu, lv, lw = params.length_scales
     lo, hi = params.gust_amplitude
-    rate = params.gust_rate if params.gusts else 0.0
+    use_gusts = params.gusts if gusts is None else gusts
     return pack_wind(
-        params.mean_speed,
-        params.mean_direction,
-        params.turbulence_intensity,
+        params.mean_speed if mean_speed is None else mean_speed,
+        params.mean_direction if mean_direction is None else mean_direction,
+        params.turbulence_intensity if turbulence_intensity is None else turbulence_intensity,
         lu,
         lv,
         lw,
-        rate,
+        params.gust_rate if use_gusts else 0.0,
         lo,
         hi,
         params.gust_duration,

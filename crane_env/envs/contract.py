@@ -1,0 +1,369 @@
+"""The task kernel's contract as data: one table per flat array, and the reward terms.
+
+Every offset the compiled step uses (:mod:`.task`), every name the Python classes expose
+(``observation_names``, the ``info`` dict, ``info["reward_terms"]``), the observation bounds and the
+tables in the environment's docstring and the README are derived from the tables here. Adding an
+observation entry, an info value or a reward term is one line in one table (plus, for a reward term,
+its formula in :func:`.task.step_one`).
+
+Run ``python -m crane_env.envs.contract`` to print the published markdown tables.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..physics.dynamics import AUX_SIZE, OBS_SIZE, STATE_SIZE
+from ..physics.failures import failure_name, failure_names
+from ..physics.integrators import DP5_SCRATCH_ROWS
+from ..physics.layout import Field, Layout
+from ..physics.params import JOINT_NAMES, MODEL_SIZE, CraneParams
+from ..physics.wind import WIND_PARAMS_SIZE, WIND_STATE_SIZE
+
+__all__ = [
+    "OBSERVATION",
+    "OBSERVATION_NO_WIND",
+    "INFO",
+    "INFO_MEASUREMENTS",
+    "REWARD_TERMS",
+    "REWARD_PARAMETERS",
+    "RewardTerm",
+    "CONFIG",
+    "TASK_STATE",
+    "EPISODE",
+    "SCRATCH",
+    "observation_bounds",
+    "info_dict",
+    "unbatch_info",
+    "reward_table",
+    "info_table",
+    "observation_table",
+]
+
+_JOINT_UNITS = ("rad", "m", "rad", "m")
+_RATE_UNITS = ("rad/s", "m/s", "rad/s", "m/s")
+
+
+# --- reward ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RewardTerm:
+    """One term of the per-step reward.
+
+    Args:
+        name: key in ``reward_weights`` and ``info["reward_terms"]``.
+        weight: default weight (>= 0).
+        formula: the term, for the docs (``w`` is the weight).
+        description: what the weight multiplies, with its unit.
+    """
+
+    name: str
+    weight: float
+    formula: str
+    description: str
+
+
+#: The reward terms, in ``info["reward_terms"]`` order. Each term is ``<= 0``; their sum is the reward.
+REWARD_TERMS: tuple[RewardTerm, ...] = (
+    RewardTerm("position", 0.1, "−w·d", "per m of distance d of C to the target"),
+    RewardTerm("sway", 2.0, "−w·s²", "per rad² of sway angle s"),
+    RewardTerm("sway_rate", 1.0, "−w·ṡ²", "per (rad/s)² of the rope's swing rate ṡ"),
+    RewardTerm(
+        "action_change", 0.01, "−w·‖a − a_prev‖²", "per squared change of the clipped normalised action"
+    ),
+    RewardTerm(
+        "failure", 5.0, "−w·(steps left)", "per step an episode's failure cuts off (0 without failure)"
+    ),
+    RewardTerm(
+        "precision",
+        1.0,
+        "−w·(1 − exp(−(d/precision_scale)²))",
+        "depth of a well a few decimetres wide at the target",
+    ),
+)
+
+#: Parameters of the reward that are not weights (settable through ``reward_weights`` too), with units.
+REWARD_PARAMETERS: dict[str, tuple[float, str]] = {"precision_scale": (0.25, "m")}
+
+
+def reward_table() -> str:
+    """The reward terms as a markdown table."""
+    rows = ["| Term | Formula | Default weight | The weight is |", "|---|---|---|---|"]
+    rows += [f"| `{t.name}` | {t.formula} | {t.weight:g} | {t.description} |" for t in REWARD_TERMS]
+    return "\n".join(rows)
+
+
+# --- observation (float32) ---------------------------------------------------------------------
+#: What the agent sees, SI units, world frame. Bounds given as names depend on the crane (see
+#: :func:`observation_bounds`); values are clipped to the bounds, which normal operation never reaches.
+OBSERVATION = Layout(
+    "observation",
+    [
+        Field(
+            "joints",
+            4,
+            _JOINT_UNITS,
+            "joints φ (wrapped to [−π, π)), r, θ, ρ",
+            JOINT_NAMES,
+            "joint_low",
+            "joint_high",
+        ),
+        Field(
+            "joint_rates",
+            4,
+            _RATE_UNITS,
+            "joint velocities",
+            tuple(f"{j}_rate" for j in JOINT_NAMES),
+            "-max_speed",
+            "max_speed",
+        ),
+        Field(
+            "joint_errors",
+            4,
+            _JOINT_UNITS,
+            "joint pose minus target pose (φ wrapped)",
+            tuple(f"{j}_error" for j in JOINT_NAMES),
+            "-joint_span",
+            "joint_span",
+        ),
+        Field("com_error", 3, "m", "load centre of mass C minus target", (), -100.0, 100.0),
+        Field("com_velocity", 3, "m/s", "velocity of C", (), -50.0, 50.0),
+        Field(
+            "sway",
+            2,
+            "rad",
+            "sway in the x–z and y–z planes: atan(ξ/−ζ), atan(η/−ζ) of the rope P − Ω",
+            ("sway_x", "sway_y"),
+            -math.pi / 2,
+            math.pi / 2,
+        ),
+        Field("sway_rate", 2, "rad/s", "their rates", ("sway_rate_x", "sway_rate_y"), -100.0, 100.0),
+        Field("body_z", 3, "-", "the box's body z axis in the world (its tilt)", (), -1.0, 1.0),
+        Field("body_x", 3, "-", "the box's body x axis in the world (its heading)", (), -1.0, 1.0),
+        Field("omega", 3, "rad/s", "angular velocity of the box", (), -100.0, 100.0),
+        Field("time_left", 1, "-", "fraction of the episode left, 1 → 0", (), 0.0, 1.0),
+        Field(
+            "anemometer",
+            2,
+            "m/s",
+            "anemometer at the boom tip: horizontal wind, tip motion removed",
+            ("anemometer_x", "anemometer_y"),
+            -100.0,
+            100.0,
+        ),
+    ],
+)
+#: The observation with ``observe_wind=False``: everything before the anemometer.
+OBSERVATION_NO_WIND = OBSERVATION.prefix("time_left")
+
+
+def observation_bounds(crane: CraneParams, layout: Layout = OBSERVATION) -> tuple[np.ndarray, np.ndarray]:
+    """Low and high bounds (float64) of every entry of ``layout`` for the given crane."""
+    lim = crane.limits
+    speeds = np.asarray(crane.max_speeds, dtype=float)
+    span = np.concatenate(([math.pi], lim[1:, 1] - lim[1:, 0]))
+    named = {
+        "joint_low": np.concatenate(([-math.pi], lim[1:, 0])),
+        "joint_high": np.concatenate(([math.pi], lim[1:, 1])),
+        "max_speed": speeds,
+        "-max_speed": -speeds,
+        "joint_span": span,
+        "-joint_span": -span,
+    }
+    low, high = np.empty(layout.size), np.empty(layout.size)
+    for f in layout:
+        s = layout.slice(f.name)
+        for out, bound in ((low, f.low), (high, f.high)):
+            if isinstance(bound, str):
+                out[s] = named[bound]
+            elif bound is None:
+                out[s] = -math.inf if out is low else math.inf
+            else:
+                out[s] = bound
+    return low, high
+
+
+# --- info (float64, SI units, world frame) -----------------------------------------------------
+#: The true state after each step: for metrics and logs, not for controllers. Keys of ``info``.
+INFO_MEASUREMENTS: tuple[Field, ...] = (
+    Field("time", 1, "s", "time since the episode's start"),
+    Field("joints", 4, _JOINT_UNITS, "joints φ (not wrapped), r, θ, ρ", JOINT_NAMES),
+    Field("joint_velocities", 4, _RATE_UNITS, "joint velocities", tuple(f"{j}_rate" for j in JOINT_NAMES)),
+    Field("tip", 3, "m", "boom tip Ω"),
+    Field("attachment", 3, "m", "rope attachment point P"),
+    Field("load_com", 3, "m", "load centre of mass C"),
+    Field("load_velocity", 3, "m/s", "velocity of C"),
+    Field("bryant", 3, "rad", "Bryant angles Ψ, ϑ, Φ of the load", ("psi", "vartheta", "phi")),
+    Field("omega", 3, "rad/s", "angular velocity of the load"),
+    Field("sway_angle", 1, "rad", "angle between the rope and the downward vertical"),
+    Field("cable_tension", 1, "N", "rope tension λ"),
+    Field("wind_velocity", 3, "m/s", "wind at the load during the step just taken"),
+    Field("anemometer", 3, "m/s", "wind at the boom tip, as read now"),
+    Field("wind_force", 3, "N", "wind force on the load"),
+    Field("effective_area", 1, "m²", "projected area the wind sees"),
+    Field("target", 3, "m", "where C hangs at rest below the target pose"),
+    Field("position_error", 1, "m", "distance of C from the target"),
+)
+INFO = Layout(
+    "info",
+    [
+        *INFO_MEASUREMENTS,
+        *(Field(f"reward_{t.name}", 1, "-", f"reward term {t.name}") for t in REWARD_TERMS),
+        Field("reward", 1, "-", "the step's reward, the sum of the terms"),
+        Field("failure", 1, "-", "failure code (crane_env.physics.failures)"),
+    ],
+)
+#: One past the last measurement: the kernel checks all of them for NaN.
+INFO_MEASUREMENTS_END = INFO.end(INFO_MEASUREMENTS[-1].name)
+
+
+def info_dict(buffer: np.ndarray, mask: np.ndarray | None = None, copy: bool = True) -> dict[str, Any]:
+    """The ``info`` dict of one environment (``buffer`` 1-D) or of a batch (2-D, one row each).
+
+    A single environment's scalars are Python floats and its vectors arrays; a batch's are arrays
+    over the sub-environments, each with Gymnasium's ``_key`` mask (``mask``, all True by default).
+    The arrays are views of one private copy of ``buffer`` (``copy=False``: of ``buffer`` itself, for a
+    caller that never writes it again), so later steps never change them.
+    """
+    b = buffer.copy() if copy else buffer
+    single = b.ndim == 1
+    out: dict[str, Any] = {}
+
+    def put(target: dict[str, Any], key: str, value: Any) -> None:
+        target[key] = value
+        if not single:
+            target["_" + key] = mask
+
+    if not single and mask is None:
+        mask = np.ones(b.shape[0], dtype=bool)
+    scalars = b.tolist() if single else None
+    for f in INFO_MEASUREMENTS:
+        i = INFO.offset(f.name)
+        if f.width == 1:
+            put(out, f.name, scalars[i] if scalars is not None else b[:, i])
+        else:
+            put(out, f.name, b[..., i : i + f.width])
+    terms: dict[str, Any] = {}
+    for t in REWARD_TERMS:
+        i = INFO.offset(f"reward_{t.name}")
+        put(terms, t.name, scalars[i] if scalars is not None else b[:, i])
+    put(out, "reward_terms", terms)
+    codes = b[..., INFO.offset("failure")]
+    if single:
+        put(out, "failure", failure_name(int(codes)))
+    else:
+        put(out, "failure", failure_names(codes))
+    return out
+
+
+def unbatch_info(infos: dict[str, Any], i: int) -> dict[str, Any]:
+    """Sub-environment ``i``'s info from a batched info dict: the single environment's dict
+    (floats for scalars, arrays for vectors, no ``_key`` masks)."""
+    out: dict[str, Any] = {}
+    for key, value in infos.items():
+        if key.startswith("_"):
+            continue
+        if isinstance(value, dict):
+            out[key] = unbatch_info(value, i)
+        elif isinstance(value, np.ndarray) and value.dtype != object and value.ndim == 1:
+            out[key] = float(value[i])
+        else:
+            out[key] = value[i]
+    return out
+
+
+# --- the kernel's own arrays -------------------------------------------------------------------
+#: Per-environment mutable state of the task kernel.
+TASK_STATE = Layout(
+    "task state",
+    [
+        Field("load", STATE_SIZE, "-", "the load's physics state (crane_env.physics.dynamics.STATE)"),
+        Field("joints", 4, _JOINT_UNITS, "joints φ, r, θ, ρ", JOINT_NAMES),
+        Field(
+            "joint_velocities", 4, _RATE_UNITS, "joint velocities", tuple(f"{j}_rate" for j in JOINT_NAMES)
+        ),
+        Field("previous_action", 4, "-", "the last clipped action"),
+        Field("step", 1, "-", "steps taken in this episode"),
+        Field("load_height", 1, "m", "height of C at the last measurement (for the wind profile)"),
+        Field("wind_process", WIND_STATE_SIZE, "-", "the wind process (crane_env.physics.wind.WIND_STATE)"),
+        Field("wind_now", 3, "m/s", "wind at the reference height over the current period"),
+    ],
+)
+#: Per-environment constants of one episode.
+EPISODE = Layout(
+    "episode",
+    [
+        Field("model", MODEL_SIZE, "-", "the packed model (crane_env.physics.params.MODEL)"),
+        Field("target", 3, "m", "target point of C"),
+        Field(
+            "target_pose", 4, _JOINT_UNITS, "a joint pose whose hanging load is at the target", JOINT_NAMES
+        ),
+        Field("wind", WIND_PARAMS_SIZE, "-", "the packed wind parameters (crane_env.physics.wind)"),
+    ],
+)
+#: Settings shared by all environments of one configuration.
+CONFIG = Layout(
+    "config",
+    [
+        Field("max_speed", 4, _RATE_UNITS, "top joint speeds"),
+        Field("max_acceleration", 4, "-", "joint acceleration limits (rad/s², m/s²)"),
+        Field("limit_low", 4, _JOINT_UNITS, "lower joint limits"),
+        Field("limit_high", 4, _JOINT_UNITS, "upper joint limits"),
+        Field("control_period", 1, "s", "one step"),
+        Field("substeps", 1, "-", "Dormand–Prince 5 steps per control period"),
+        Field("max_steps", 1, "-", "episode length in steps"),
+        Field("max_sway", 1, "rad", "sway limit, a failure above it"),
+        *(Field(f"weight_{t.name}", 1, "-", t.description) for t in REWARD_TERMS),
+        *(Field(k, 1, unit, "reward parameter") for k, (_, unit) in REWARD_PARAMETERS.items()),
+        Field("reference_height", 1, "m", "height of the wind's reference speed"),
+        Field("shear_exponent", 1, "-", "power-law exponent of the wind profile"),
+        Field("observe_wind", 1, "-", "1: the anemometer is part of the observation"),
+        Field("obs_low", OBSERVATION.size, "-", "observation bounds (the full observation)"),
+        Field("obs_high", OBSERVATION.size, "-", "observation bounds (the full observation)"),
+    ],
+)
+#: Per-environment workspace, so that the hot path allocates nothing.
+SCRATCH = Layout(
+    "scratch",
+    [
+        Field("stages", DP5_SCRATCH_ROWS * STATE_SIZE, "-", "integrator stages"),
+        Field("aux", AUX_SIZE, "-", "right-hand-side outputs (crane_env.physics.dynamics.AUX)"),
+        Field("qdd", 4, "-", "joint accelerations of the period"),
+        Field("wind", 3, "m/s", "wind at the load over the period"),
+        Field("measurement", OBS_SIZE, "-", "observe() output (crane_env.physics.dynamics.MEASUREMENT)"),
+    ],
+)
+
+
+def info_table() -> str:
+    """The ``info`` keys as a markdown table."""
+    rows = ["| Key | Shape | Unit | Description |", "|---|---|---|---|"]
+    for f in INFO_MEASUREMENTS:
+        units = f.units
+        unit = units[0] if len(set(units)) == 1 else ", ".join(units)
+        shape = "float" if f.width == 1 else f"({f.width},)"
+        rows.append(f"| `{f.name}` | {shape} | {unit} | {f.description} |")
+    rows.append("| `reward_terms` | dict of float | - | the reward's terms by name (see Rewards) |")
+    rows.append("| `failure` | str or None | - | why the episode ended early (see Episode End) |")
+    return "\n".join(rows)
+
+
+def observation_table() -> str:
+    """The observation as a markdown table (index, names, description, unit, bounds)."""
+    return OBSERVATION.markdown(bounds=True)
+
+
+def _main() -> None:
+    print("## Observation\n")
+    print(observation_table())
+    print("\n## Info\n")
+    print(info_table())
+    print("\n## Reward\n")
+    print(reward_table())
+
+
+if __name__ == "__main__":
+    _main()
