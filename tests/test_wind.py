@@ -7,13 +7,17 @@ import math
 import numpy as np
 import pytest
 
+from crane_env.physics import wind
 from crane_env.physics.wind import (
+    WIND_PARAMS,
+    WIND_STATE,
     WindParams,
     gust_profile,
     height_factor,
     sample_wind_series,
     turbulence_sigmas,
     turbulence_time_scales,
+    wind_parameters,
 )
 
 DT = 0.1
@@ -133,3 +137,45 @@ def test_height_profile() -> None:
 def test_bad_wind_params(kwargs: dict, field: str) -> None:
     with pytest.raises(ValueError, match=f"^{field}"):
         WindParams(**kwargs)
+
+
+def test_layouts_are_contiguous_and_the_offsets_derive_from_them() -> None:
+    """The packed parameters and the state are Layout tables laid end to end; the WP_* and WS_*
+    offsets the kernels compile in are theirs, and pack_wind fills the parameters where they say."""
+    for layout in (WIND_PARAMS, WIND_STATE):
+        end = 0
+        for field in layout:
+            assert layout.offset(field.name) == end
+            end += field.width
+        assert layout.size == end
+    assert wind.WIND_PARAMS_SIZE == WIND_PARAMS.size == 17
+    assert wind.WIND_STATE_SIZE == WIND_STATE.size == 5
+    offsets = {
+        "WP_MEAN": "mean_speed",
+        "WP_COS": "cos_direction",
+        "WP_SIN": "sin_direction",
+        "WP_SIGMA": "sigma",
+        "WP_DECAY": "decay",
+        "WP_SCALE": "scale",
+        "WP_GUST_RATE": "gust_rate",
+        "WP_GUST_LOW": "gust_low",
+        "WP_GUST_HIGH": "gust_high",
+        "WP_GUST_DURATION": "gust_duration",
+        "WP_DT": "dt",
+    }
+    for constant, name in offsets.items():
+        assert getattr(wind, constant) == WIND_PARAMS.offset(name)
+    for constant, name in {
+        "WS_TURB": "turbulence",
+        "WS_GUST_START": "gust_start",
+        "WS_GUST_AMP": "gust_amplitude",
+    }.items():
+        assert getattr(wind, constant) == WIND_STATE.offset(name)
+
+    params = WindParams(mean_speed=12.0, mean_direction=0.7)
+    wp = wind_parameters(params, DT)
+    assert wp.shape == (WIND_PARAMS.size,)
+    assert wp[WIND_PARAMS.offset("mean_speed")] == 12.0
+    assert wp[WIND_PARAMS.index("sin_direction")] == pytest.approx(math.sin(0.7))
+    np.testing.assert_allclose(wp[WIND_PARAMS.slice("sigma")], turbulence_sigmas(params))
+    assert wp[WIND_PARAMS.index("dt")] == DT

@@ -29,11 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .layout import Field, Layout
 from .prng import exponential, normal_pair, seed_streams, uniform
 
 __all__ = [
     "N_STREAMS",
+    "WIND_PARAMS",
     "WIND_PARAMS_SIZE",
+    "WIND_STATE",
     "WIND_STATE_SIZE",
     "WindParams",
     "gust_profile",
@@ -154,25 +157,51 @@ def gust_profile(tau: np.ndarray, amplitude: float, duration: float) -> np.ndarr
 
 
 # --- the wind process: parameters, state, start, sample, advance ---------------------------------
-# packed parameters of one episode's wind (pack_wind)
-WP_MEAN = 0  # U (m/s)
-WP_COS = 1  # cos β
-WP_SIN = 2  # sin β
-WP_SIGMA = 3  # σ_u, σ_v, σ_w (m/s), 3 values
-WP_DECAY = 6  # e^(−Δt/τ) per component, 3 values
-WP_SCALE = 9  # σ·√(1 − e^(−2Δt/τ)) per component, 3 values
-WP_GUST_RATE = 12  # (1/s); 0: no gusts
-WP_GUST_LOW = 13  # V_g range (m/s)
-WP_GUST_HIGH = 14
-WP_GUST_DURATION = 15  # T (s)
-WP_DT = 16  # period (s)
-WIND_PARAMS_SIZE = 17
+# The packed parameters of one episode's wind (pack_wind) and the state of the process (float64,
+# advanced once per period), as Layout tables; the WP_* and WS_* offsets the kernels compile in are
+# derived from them (module-level ints, which numba freezes as compile-time constants).
+WIND_PARAMS = Layout(
+    "wind parameters",
+    [
+        Field("mean_speed", 1, "m/s", "U, mean speed at the reference height"),
+        Field("cos_direction", 1, "-", "cos β"),
+        Field("sin_direction", 1, "-", "sin β"),
+        Field("sigma", 3, "m/s", "σ_u, σ_v, σ_w", ("sigma_u", "sigma_v", "sigma_w")),
+        Field("decay", 3, "-", "e^(−Δt/τ) per component", ("decay_u", "decay_v", "decay_w")),
+        Field("scale", 3, "m/s", "σ·√(1 − e^(−2Δt/τ)) per component", ("scale_u", "scale_v", "scale_w")),
+        Field("gust_rate", 1, "1/s", "rate of gust starts; 0: no gusts"),
+        Field("gust_low", 1, "m/s", "lowest V_g of the episode"),
+        Field("gust_high", 1, "m/s", "highest V_g of the episode"),
+        Field("gust_duration", 1, "s", "T of one gust"),
+        Field("dt", 1, "s", "period"),
+    ],
+)
+WIND_STATE = Layout(
+    "wind state",
+    [
+        Field("turbulence", 3, "m/s", "u, v, w", ("turbulence_u", "turbulence_v", "turbulence_w")),
+        Field("gust_start", 1, "s", "start of the current or next gust; inf: none"),
+        Field("gust_amplitude", 1, "m/s", "its V_g"),
+    ],
+)
 
-# state of the process (float64), advanced once per period
-WS_TURB = 0  # turbulence u, v, w (m/s), 3 values
-WS_GUST_START = 3  # start of the current or next gust (s); inf: none
-WS_GUST_AMP = 4  # its V_g (m/s)
-WIND_STATE_SIZE = 5
+WP_MEAN = WIND_PARAMS.offset("mean_speed")
+WP_COS = WIND_PARAMS.offset("cos_direction")
+WP_SIN = WIND_PARAMS.offset("sin_direction")
+WP_SIGMA = WIND_PARAMS.offset("sigma")  # 3 values
+WP_DECAY = WIND_PARAMS.offset("decay")  # 3 values
+WP_SCALE = WIND_PARAMS.offset("scale")  # 3 values
+WP_GUST_RATE = WIND_PARAMS.offset("gust_rate")
+WP_GUST_LOW = WIND_PARAMS.offset("gust_low")
+WP_GUST_HIGH = WIND_PARAMS.offset("gust_high")
+WP_GUST_DURATION = WIND_PARAMS.offset("gust_duration")
+WP_DT = WIND_PARAMS.offset("dt")
+WIND_PARAMS_SIZE = WIND_PARAMS.size
+
+WS_TURB = WIND_STATE.offset("turbulence")  # 3 values
+WS_GUST_START = WIND_STATE.offset("gust_start")
+WS_GUST_AMP = WIND_STATE.offset("gust_amplitude")
+WIND_STATE_SIZE = WIND_STATE.size
 
 # the two streams of the generator state (prng): turbulence and gusts apart, so switching gusts off
 # leaves the turbulence of an episode unchanged
@@ -195,7 +224,7 @@ def pack_wind(
     gust_duration: float,
     dt: float,
 ) -> np.ndarray:
-    """The packed parameters (``WP_*``) of a wind process stepped every ``dt`` (s); arguments as in
+    """The packed parameters (:data:`WIND_PARAMS`) of a wind process stepped every ``dt`` (s); arguments as in
     :class:`WindParams` (``gust_rate`` 0 switches gusts off). They must already be valid."""
     out = np.empty(WIND_PARAMS_SIZE)
     su = _sigma_u(mean_speed, intensity)
