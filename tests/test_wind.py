@@ -8,19 +8,30 @@ import numpy as np
 import pytest
 
 from crane_env.physics import wind
+from crane_env.physics.prng import seed_streams
 from crane_env.physics.wind import (
+    N_STREAMS,
     WIND_PARAMS,
     WIND_STATE,
+    WIND_STATE_SIZE,
+    WS_GUST_AMP,
+    WS_GUST_START,
     WindParams,
     gust_profile,
     height_factor,
+    pack_wind,
     sample_wind_series,
     turbulence_sigmas,
     turbulence_time_scales,
+    wind_advance,
     wind_parameters,
+    wind_series,
+    wind_start,
 )
 
 DT = 0.1
+# deepest dip of the IEC gust per unit V_g: 0.37·max sin(3πx)(1 − cos 2πx), at x = 0.23406
+DIP = 0.37 * 0.7244860247099319
 
 
 def _components(series: np.ndarray, direction: float) -> np.ndarray:
@@ -81,25 +92,138 @@ def test_gust_shape() -> None:
     t = np.linspace(0, 10.5, 1051)
     g = gust_profile(t, 4.0, 10.5)
     assert g.max() == pytest.approx(0.74 * 4.0, rel=1e-6) and t[np.argmax(g)] == pytest.approx(5.25)
-    assert g[: len(t) // 2].min() < -0.2 * 4.0  # a dip before the peak (and, symmetric, after it)
+    # a dip of 0.268·V_g 2.46 s in (and, symmetric, before the end)
+    first = g[: len(t) // 2]
+    assert first.min() == pytest.approx(-DIP * 4.0, rel=1e-4) and t[np.argmin(first)] == pytest.approx(
+        2.46, abs=0.01
+    )
     assert g[0] == pytest.approx(0.0, abs=1e-12) and g[-1] == pytest.approx(0.0, abs=1e-12)
     assert np.all(gust_profile(np.array([-1.0, 11.0]), 4.0, 10.5) == 0)
 
-    params = WindParams(mean_speed=10.0, turbulence_intensity=0.0, gust_rate=0.05, gust_amplitude=(3.0, 3.0))
-    series = sample_wind_series(np.random.default_rng(3), params, 20_000, DT)
-    excess = series[:, 0] - 10.0  # direction 0: along x
-    assert np.abs(series[:, 1:]).max() == 0.0
-    assert excess.max() == pytest.approx(0.74 * 3.0, rel=1e-3)
+    # in a run: the gusts-on minus the gusts-off series of the same streams is the gusts alone (the
+    # turbulence is the same draw), V_g = 2·σ_u exactly
+    params = WindParams(mean_speed=10.0, gust_rate=0.05, gust_factor=(2.0, 2.0))
+    v_g = 2.0 * turbulence_sigmas(params)[0]
+    on, off = _with_and_without_gusts(params, 20_000, seed=3)
+    excess = on[:, 0] - off[:, 0]  # direction 0: along x
+    np.testing.assert_array_equal(on[:, 1:], off[:, 1:])  # gusts are along-wind only
+    assert excess.max() == pytest.approx(0.74 * v_g, rel=1e-3)
     active = excess != 0
     starts = np.flatnonzero(active[1:] & ~active[:-1]) + 1
     ends = np.flatnonzero(active[:-1] & ~active[1:]) + 1
     # Poisson arrivals at 0.05/s, with each gust's 10.5 s dead time: rate 1/(20 + 10.5) per s
     expected = 2000.0 / (1 / 0.05 + 10.5)
     assert abs(len(starts) - expected) < 4 * math.sqrt(expected)
-    # every gust lasts T = 10.5 s and peaks at 0.74·V_g (sampled every 0.1 s)
+    # every gust lasts T = 10.5 s, peaks at 0.74·V_g and dips to 0.268·V_g (sampled every 0.1 s)
     for s0, s1 in zip(starts, ends[ends > starts[0]]):
         assert abs((s1 - s0) * DT - 10.5) <= DT + 1e-9
-        assert excess[s0:s1].max() == pytest.approx(0.74 * 3.0, rel=2e-3)
+        assert excess[s0:s1].max() == pytest.approx(0.74 * v_g, rel=2e-3)
+        assert excess[s0:s1].min() == pytest.approx(-DIP * v_g, rel=2e-3)
+
+
+def _with_and_without_gusts(params: WindParams, n_steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The series of ``params`` and of the same wind with gusts off, from the same streams."""
+    streams = seed_streams(np.random.default_rng(seed), N_STREAMS)
+    no_gusts = WindParams(**{**params.__dict__, "gusts": False})
+    on = wind_series(wind_parameters(params, DT), streams.copy(), n_steps)
+    return on, wind_series(wind_parameters(no_gusts, DT), streams.copy(), n_steps)
+
+
+def _drawn_gusts(params: WindParams, n: int, seed: int) -> np.ndarray:
+    """V_g (m/s) of the first ``n`` gusts the process schedules (the kernel's own draws)."""
+    wp = wind_parameters(params, DT)
+    streams = seed_streams(np.random.default_rng(seed), N_STREAMS)
+    ws = np.zeros(WIND_STATE_SIZE)
+    wind_start(wp, ws, streams)
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = ws[WS_GUST_AMP]
+        wind_advance(wp, ws, streams, ws[WS_GUST_START] + params.gust_duration + 1e-6)  # the next gust
+    return out
+
+
+@pytest.mark.parametrize("intensity", [0.14, 1.0])
+def test_calm_air_stays_calm_with_gusts_on(intensity: float) -> None:
+    """At U = 0 the wind is exactly zero: the gusts vanish with the (tapered) turbulence."""
+    params = WindParams(mean_speed=0.0, turbulence_intensity=intensity, gust_rate=0.2)
+    assert np.all(_drawn_gusts(params, 200, seed=4) == 0)
+    series = sample_wind_series(np.random.default_rng(4), params, 100_000, DT)  # 10 000 s, ~650 gusts
+    assert np.all(series == 0)
+
+
+@pytest.mark.parametrize("mean_speed", [0.5, 1.0, 1.5])
+@pytest.mark.parametrize(
+    ("intensity", "factor"),
+    [(0.0, None), (0.14, None), (0.3, None), (0.5, (3.3, 3.3)), (1.0, None)],  # None: the default
+)
+def test_the_gust_dip_never_reverses_the_mean_wind(
+    mean_speed: float, intensity: float, factor: tuple[float, float] | None
+) -> None:
+    """Mean plus gust stays >= 0 in light air, even where σ_u·factor asks for a gust whose dip (0.268·V_g)
+    would exceed U: V_g is then limited to U / 0.268, so the dip just reaches calm."""
+    params = WindParams(mean_speed=mean_speed, turbulence_intensity=intensity, gust_rate=0.2)
+    if factor is not None:
+        params = WindParams(**{**params.__dict__, "gust_factor": factor})
+    on, off = _with_and_without_gusts(params, 50_000, seed=6)  # 5 000 s, ~300 gusts
+    gust = on[:, 0] - off[:, 0]  # direction 0: along x
+    assert np.all(mean_speed + gust >= 0)
+    if intensity == 0:  # turbulence off: no gusts either, the wind is the steady mean
+        assert np.all(on == off) and np.all(on[:, 0] == mean_speed)
+        return
+    assert gust.max() > 0.5 * mean_speed  # there are gusts
+    # every drawn gust, through its whole shape
+    v_g = _drawn_gusts(params, 300, seed=6)
+    assert v_g.max() <= mean_speed / DIP * (1 + 1e-12)
+    tau = np.linspace(0.0, params.gust_duration, 10_501)
+    for v in np.unique(v_g):
+        assert np.all(mean_speed + gust_profile(tau, v, params.gust_duration) >= 0)
+    capped = params.gust_factor[0] * turbulence_sigmas(params)[0] * DIP > mean_speed
+    if capped:  # the limit is not over-cautious: the dip reaches calm
+        assert np.all(v_g == pytest.approx(mean_speed / DIP, rel=1e-12))
+        assert (mean_speed + gust).min() < 0.01 * mean_speed
+
+
+def test_gust_size_scales_with_sigma_u() -> None:
+    """V_g / σ_u is uniform on gust_factor (default 1.1–3.3, the top IEC's 3.3·σ_1): the same draws at
+    every mean speed and intensity, so gusts grow with the turbulence and the mean wind."""
+    n = 4000
+    ratios = []
+    for u, i in [(0.8, 0.14), (3.0, 0.14), (10.0, 0.14), (20.0, 0.14), (10.0, 0.25)]:
+        params = WindParams(mean_speed=u, turbulence_intensity=i)
+        sigma_u = turbulence_sigmas(params)[0]
+        ratios.append(_drawn_gusts(params, n, seed=9) / sigma_u)
+    for r in ratios[1:]:
+        np.testing.assert_allclose(r, ratios[0], rtol=1e-12)
+    r = ratios[0]
+    assert r.min() >= 1.1 and r.max() <= 3.3
+    assert r.min() < 1.11 and r.max() > 3.29
+    assert abs(r.mean() - 2.2) < 4 * (2.2 / math.sqrt(12)) / math.sqrt(n)
+    assert abs(np.mean(r < 1.1 + 0.25 * 2.2) - 0.25) < 4 * math.sqrt(0.25 * 0.75 / n)
+    # at 10 m/s and I = 0.14 (σ_u = 1.83 m/s) this is V_g ≈ 2.0–6.1 m/s
+    assert _drawn_gusts(WindParams(), n, seed=9).max() == pytest.approx(3.3 * 0.14 * 13.1, rel=1e-3)
+
+
+def test_pack_wind_takes_the_gust_range_in_multiples_of_sigma_u() -> None:
+    """The caller's positional contract (envs/episode.py): gust_low, gust_high are multiples of σ_u;
+    the packed range is in m/s, limited to U / 0.268."""
+    p = WindParams(mean_speed=12.0, mean_direction=0.3, gust_factor=(1.5, 2.5))
+    lu, lv, lw = p.length_scales
+    packed = pack_wind(12.0, 0.3, 0.14, lu, lv, lw, p.gust_rate, 1.5, 2.5, p.gust_duration, DT)
+    np.testing.assert_array_equal(packed, wind_parameters(p, DT))
+    sigma_u = turbulence_sigmas(p)[0]
+    assert packed[WIND_PARAMS.index("gust_low")] == pytest.approx(1.5 * sigma_u)
+    assert packed[WIND_PARAMS.index("gust_high")] == pytest.approx(2.5 * sigma_u)
+    assert wind.gust_range(p) == (
+        packed[WIND_PARAMS.index("gust_low")],
+        packed[WIND_PARAMS.index("gust_high")],
+    )
+    assert p.gust_amplitude == p.gust_factor  # the alias envs/episode.py reads
+    light = pack_wind(0.5, 0.0, 1.0, lu, lv, lw, p.gust_rate, 1.5, 2.5, p.gust_duration, DT)
+    assert (
+        light[WIND_PARAMS.index("gust_low")]
+        == light[WIND_PARAMS.index("gust_high")]
+        == pytest.approx(0.5 / DIP)
+    )
 
 
 def test_reproducible_and_seed_dependent() -> None:
@@ -128,7 +252,8 @@ def test_height_profile() -> None:
         ({"turbulence_intensity": -0.1}, "turbulence_intensity"),
         ({"length_scales": (57.0, 0.0, 4.6)}, "length_scales"),
         ({"gust_rate": float("nan")}, "gust_rate"),
-        ({"gust_amplitude": (5.0, 2.0)}, "gust_amplitude"),
+        ({"gust_factor": (5.0, 2.0)}, "gust_factor"),
+        ({"gust_factor": (-1.0, 2.0)}, "gust_factor"),
         ({"gust_duration": 0.0}, "gust_duration"),
         ({"reference_height": 0.0}, "reference_height"),
         ({"shear_exponent": -0.2}, "shear_exponent"),

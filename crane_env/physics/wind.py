@@ -13,12 +13,26 @@ the exact discretisation ``x⁺ = e^(−Δt/τ)·x + σ·√(1 − e^(−2Δt/τ
 61400-1 normal turbulence sets ``σ_u = I·(0.75·U + 5.6)``, ``σ_v = 0.8·σ_u``, ``σ_w = 0.5·σ_u`` and
 ``τ_k = L_k / U`` with Kaimal length scales. Gusts are IEC extreme-operating-gust events,
 ``u_g(τ) = −0.37·V_g·sin(3πτ/T)·(1 − cos(2πτ/T))`` for ``0 ≤ τ ≤ T``, starting at the arrivals of a
-Poisson process.
+Poisson process: a dip of ``GUST_DIP·V_g`` = 0.268·V_g at τ = 0.234·T (and 0.766·T), a peak of
+0.74·V_g at T/2.
+
+Gust size. IEC 61400-1 sizes the gust by the turbulence, ``V_gust = min(1.35·(V_e1 − V_hub),
+3.3·σ_1 / (1 + 0.1·D/Λ_1))``. For a body small against the turbulence scale the second term is
+3.3·σ_u (for the 3.5 m box at 10 m, Λ_1 = 0.7·z = 7 m, it is 3.3·σ_u / 1.05 = 3.14·σ_u); the first,
+the margin to the 1-year extreme wind, is tens of m/s and never binds below the 20 m/s crane limit.
+Here ``V_g`` is drawn uniformly in ``gust_factor·σ_u`` (default 1.1–3.3·σ_u: the top is IEC's gust in
+the small-body limit, and at U = 10 m/s, I = 0.14 the range is 2.0–6.1 m/s, the former fixed
+2–6 m/s), so gusts grow with U and I and vanish with the turbulence: calm air (U = 0, where σ_u is
+tapered to 0) and I = 0 have none. In place of IEC's first term, a bound on the calm side:
+``V_g ≤ U / GUST_DIP = 3.73·U`` (both ends of the range are cut there), so the dip never takes mean
+plus gust below zero. With the defaults it never binds (the deepest dip is 0.79·U, at U = 1 m/s); it
+does in light air for I > 0.18 or larger factors.
 
 Choices where the standard is silent (documented, settable): below 1 m/s mean speed the turbulence
 is tapered linearly to zero (calm air is calm; the IEC formula would keep σ_u = 0.78 m/s at U = 0) and
-the time scales use ``max(U, 1 m/s)``; gusts arrive at ``gust_rate`` (default one a minute) with
-``V_g`` uniform in ``gust_amplitude`` (default 2–6 m/s), and do not overlap.
+the time scales use ``max(U, 1 m/s)``; gusts arrive at ``gust_rate`` (default one a minute), sized as
+above, and do not overlap. The gusts draw from their own stream, a fixed two numbers per gust, so the
+turbulence of an episode is the same with gusts on or off (and their difference is the gusts alone).
 """
 
 from __future__ import annotations
@@ -33,6 +47,7 @@ from .layout import Field, Layout
 from .prng import exponential, normal_pair, seed_streams, uniform
 
 __all__ = [
+    "GUST_DIP",
     "N_STREAMS",
     "WIND_PARAMS",
     "WIND_PARAMS_SIZE",
@@ -40,6 +55,7 @@ __all__ = [
     "WIND_STATE_SIZE",
     "WindParams",
     "gust_profile",
+    "gust_range",
     "gust_speed",
     "height_factor",
     "pack_wind",
@@ -70,7 +86,10 @@ class WindParams:
         length_scales: Kaimal integral length scales (L_u, L_v, L_w) (m), > 0.
         gusts: whether extreme operating gusts occur.
         gust_rate: mean number of gust starts per second (1/s), >= 0.
-        gust_amplitude: (low, high) range of V_g (m/s), 0 <= low <= high.
+        gust_factor: (low, high) range of V_g in multiples of σ_u (-), 0 <= low <= high; default
+            1.1–3.3 (3.3·σ_u: IEC 61400-1's extreme operating gust, small-body limit). V_g is uniform on
+            ``[low·σ_u, high·σ_u]`` (m/s), both ends cut at ``U / GUST_DIP`` so that the gust's dip
+            never reverses the mean wind (:func:`gust_range`); no gusts where σ_u = 0 (U = 0 or I = 0).
         gust_duration: T of one gust (s), > 0.
         reference_height: height at which U and the turbulence are given (m), > 0.
         shear_exponent: α of the power-law profile ``(z / z_ref)^α`` (-); 0 (default) is uniform.
@@ -82,7 +101,7 @@ class WindParams:
     length_scales: tuple[float, float, float] = (57.0, 19.0, 4.6)
     gusts: bool = True
     gust_rate: float = 1.0 / 60.0
-    gust_amplitude: tuple[float, float] = (2.0, 6.0)
+    gust_factor: tuple[float, float] = (1.1, 3.3)
     gust_duration: float = 10.5
     reference_height: float = 10.0
     shear_exponent: float = 0.0
@@ -105,8 +124,10 @@ class WindParams:
             "expected three finite lengths > 0",
         )
         _check(math.isfinite(self.gust_rate) and self.gust_rate >= 0, "gust_rate", "must be finite and >= 0")
-        lo, hi = self.gust_amplitude
-        _check(math.isfinite(hi) and 0 <= lo <= hi, "gust_amplitude", "expected 0 <= low <= high")
+        lo, hi = self.gust_factor
+        _check(
+            math.isfinite(hi) and 0 <= lo <= hi, "gust_factor", "expected 0 <= low <= high (multiples of σ_u)"
+        )
         _check(math.isfinite(self.gust_duration) and self.gust_duration > 0, "gust_duration", "must be > 0")
         _check(
             math.isfinite(self.reference_height) and self.reference_height > 0,
@@ -116,6 +137,12 @@ class WindParams:
         _check(
             math.isfinite(self.shear_exponent) and self.shear_exponent >= 0, "shear_exponent", "must be >= 0"
         )
+
+    @property
+    def gust_amplitude(self) -> tuple[float, float]:
+        """Deprecated alias of :attr:`gust_factor`, kept for callers of :func:`pack_wind` that still
+        read it: multiples of σ_u (-), no longer m/s. The V_g range in m/s is :func:`gust_range`."""
+        return self.gust_factor
 
 
 @njit(cache=True, error_model="numpy")
@@ -145,6 +172,26 @@ def gust_speed(tau: float, amplitude: float, duration: float) -> float:
         return 0.0
     x = tau / duration
     return -0.37 * amplitude * math.sin(3.0 * math.pi * x) * (1.0 - math.cos(2.0 * math.pi * x))
+
+
+# Deepest dip of the gust per unit V_g: 0.37·max_x sin(3πx)·(1 − cos 2πx) = 0.37·0.72448602470993 at
+# x = 0.234058 (τ = 2.46 s of 10.5 s), rounded up in the 14th digit so that a gust of U / GUST_DIP never
+# takes the wind below zero through rounding.
+GUST_DIP = 0.26805982914268
+
+
+@njit(cache=True, error_model="numpy")
+def _gust_bounds(mean_speed: float, sigma_u: float, low: float, high: float) -> tuple[float, float]:
+    """The V_g range (m/s) for gust factors ``low, high`` (multiples of σ_u), cut at U / GUST_DIP."""
+    cap = mean_speed / GUST_DIP
+    return min(low * sigma_u, cap), min(high * sigma_u, cap)
+
+
+def gust_range(params: WindParams) -> tuple[float, float]:
+    """The range (low, high) of V_g (m/s) at the mean speed and intensity of ``params``."""
+    su = float(_sigma_u(params.mean_speed, params.turbulence_intensity))
+    lo, hi = _gust_bounds(params.mean_speed, su, *params.gust_factor)
+    return float(lo), float(hi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -224,8 +271,12 @@ def pack_wind(
     gust_duration: float,
     dt: float,
 ) -> np.ndarray:
-    """The packed parameters (:data:`WIND_PARAMS`) of a wind process stepped every ``dt`` (s); arguments as in
-    :class:`WindParams` (``gust_rate`` 0 switches gusts off). They must already be valid."""
+    """The packed parameters (:data:`WIND_PARAMS`) of a wind process stepped every ``dt`` (s).
+
+    Arguments as in :class:`WindParams`, which must already be valid: U (m/s), β (rad), I (-), the
+    three length scales (m), the gust rate (1/s; 0 switches gusts off), ``gust_low, gust_high`` the
+    gust factor range in multiples of σ_u (-), T (s), ``dt`` (s). The packed gust range is in m/s
+    (:func:`gust_range`)."""
     out = np.empty(WIND_PARAMS_SIZE)
     su = _sigma_u(mean_speed, intensity)
     speed = max(mean_speed, 1.0)
@@ -240,8 +291,7 @@ def pack_wind(
         out[WP_DECAY + j] = decay
         out[WP_SCALE + j] = sigma * math.sqrt(1.0 - decay * decay)
     out[WP_GUST_RATE] = gust_rate
-    out[WP_GUST_LOW] = gust_low
-    out[WP_GUST_HIGH] = gust_high
+    out[WP_GUST_LOW], out[WP_GUST_HIGH] = _gust_bounds(mean_speed, su, gust_low, gust_high)
     out[WP_GUST_DURATION] = gust_duration
     out[WP_DT] = dt
     return out
@@ -250,7 +300,7 @@ def pack_wind(
 def wind_parameters(params: WindParams, dt: float) -> np.ndarray:
     """:func:`pack_wind` for a :class:`WindParams`."""
     lu, lv, lw = params.length_scales
-    lo, hi = params.gust_amplitude
+    lo, hi = params.gust_factor
     rate = params.gust_rate if params.gusts else 0.0
     return pack_wind(
         params.mean_speed,
