@@ -58,6 +58,8 @@ from typing import Any
 
 import numpy as np
 
+from crane_env.envs.crane_wind import CraneWindEnv
+
 from .base import Agent
 
 __all__ = [
@@ -334,10 +336,10 @@ class Bound:
 
 
 def minimum_time_bound(
-    start_pose: Sequence[float],
-    target_pose: Sequence[float],
-    max_speeds: Sequence[float],
-    max_accelerations: Sequence[float],
+    start_pose: Sequence[float] | np.ndarray,
+    target_pose: Sequence[float] | np.ndarray,
+    max_speeds: Sequence[float] | np.ndarray,
+    max_accelerations: Sequence[float] | np.ndarray,
     wrap_slew: bool = True,
 ) -> Bound:
     """The least time (s) in which the joints can go from ``start_pose`` to ``target_pose`` at rest.
@@ -378,8 +380,9 @@ def paper_bound(env_kwargs: Mapping[str, Any] | None = None, wrap_slew: bool = T
     try:
         env.reset(seed=0)
         base = env.unwrapped
+        assert isinstance(base, CraneWindEnv)
         ep = base.episode
-        crane = base.options.crane
+        crane = base.options.crane_params
         return minimum_time_bound(
             ep.start_pose, ep.target_pose, crane.max_speeds, crane.max_accelerations, wrap_slew
         )
@@ -1062,25 +1065,14 @@ def load_agents(specs: str | Sequence[str]) -> dict[str, Agent]:
     names = [n for n in names if n]
     if not names:
         raise ValueError("no agents given")
-    try:
-        from agents import load_agent  # written alongside; imported lazily
-    except ImportError:
-        load_agent = None
+    from agents import load_agent  # imported here: agents imports this module
+
     out: dict[str, Agent] = {}
     for spec in names:
-        if load_agent is None:
-            if spec != "replay":
-                raise ValueError(
-                    f"unknown agent {spec!r}: agents.load_agent is not available, only 'replay' is built in"
-                )
-            from agents.replay import ReplayAgent
-
-            agent: Any = ReplayAgent()
-        else:
-            try:
-                agent = load_agent(spec)
-            except Exception as exc:  # report any loader error with the agent's name
-                raise ValueError(f"cannot load agent {spec!r}: {type(exc).__name__}: {exc}") from exc
+        try:
+            agent: Any = load_agent(spec)
+        except Exception as exc:  # report any loader error with the agent's name
+            raise ValueError(f"cannot load agent {spec!r}: {type(exc).__name__}: {exc}") from exc
         out[_label(spec, set(out))] = _as_agent(spec, agent)
     return out
 

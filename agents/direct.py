@@ -62,10 +62,10 @@ class DirectShapedAgent:
         per_period = np.asarray(self.crane.max_speeds) * dt  # displacement of one full-speed period
         distance = -joint_error  # φ error is already the short way round
         steps = np.abs(distance) / per_period
-        n = int(math.ceil(steps.max())) + 1
+        n = math.ceil(steps.max()) + 1
         schedule = np.zeros((n, 4))
         for i in range(4):
-            full = int(math.floor(steps[i]))
+            full = math.floor(steps[i])
             schedule[:full, i] = np.sign(distance[i])
             schedule[full, i] = np.sign(distance[i]) * (steps[i] - full)
         return schedule

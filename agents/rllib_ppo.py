@@ -79,7 +79,9 @@ def main(argv: list[str] | None = None) -> int:
         .debugging(seed=args.seed)
     )
     algo = config.build_algo()
-    env = algo.env_runner_group.local_env_runner.env.unwrapped
+    runners = algo.env_runner_group
+    assert runners is not None and runners.local_env_runner is not None
+    env = runners.local_env_runner.env.unwrapped  # type: ignore[union-attr,attr-defined]
     print(f"rllib_ppo: the env runner steps {type(env).__name__} with {env.num_envs} environments")
 
     # --- train -----------------------------------------------------------------------------------

@@ -63,7 +63,8 @@ class SB3Agent:
         model_path, algo, stats_path = resolve_model(path)
         stats_path = Path(stats) if stats is not None else stats_path  # e.g. a checkpoint's own statistics
         self.algo = algo
-        self.model = {"ppo": PPO, "sac": SAC}[algo].load(model_path, device="cpu")
+        cls: type[PPO | SAC] = PPO if algo == "ppo" else SAC
+        self.model = cls.load(model_path, device="cpu")
         self.name = name or model_path.parent.name
         self._obs_rms = None
         if stats_path is not None:

@@ -17,7 +17,9 @@ import math
 import shutil
 import statistics
 from pathlib import Path
+from typing import Any
 
+from .base import Agent
 from .benchmark import evaluate
 from .sb3_agent import SB3Agent
 
@@ -50,7 +52,7 @@ def score(results: list) -> dict[str, float]:
     }
 
 
-def _agent(run: Path, model: Path, stats: Path | None) -> object:
+def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
     from . import load_agent
     from .residual import ResidualAgent
 
@@ -77,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"{args.run}: no checkpoints or final model")
     if args.last:
         found = found[-args.last :]
-    scores = []
+    scores: list[dict[str, Any]] = []
     for steps, model, stats in found:
         results = evaluate(
             {model.stem: _agent(args.run, model, stats)},

@@ -47,6 +47,7 @@ How to read it:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import math
@@ -178,11 +179,9 @@ def machine_info() -> dict[str, Any]:
     except (AttributeError, OSError):
         load = None
     blas = "unknown"
-    try:
+    with contextlib.suppress(Exception):  # informational only: older numpy has no dict config
         cfg = np.show_config(mode="dicts")  # numpy >= 1.26
         blas = str(cfg["Build Dependencies"]["blas"].get("name", "unknown"))  # type: ignore[index]
-    except Exception:  # noqa: BLE001 - informational only
-        pass
     threads_env = {
         k: os.environ[k]
         for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")

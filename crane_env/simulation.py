@@ -348,7 +348,7 @@ def simulate(
         if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"{name}: must be > 0, got {tol!r}")
 
-    n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
+    n_samples = math.floor(duration / sample_dt + 1e-9) + 1
     sample_times = np.arange(n_samples) * sample_dt
     if method in _DEFAULT_SUBSTEPS:
         stride = _whole_periods(sample_dt, dt, "sample_dt")

@@ -111,7 +111,7 @@ def test_direct_agent_goes_straight_to_the_target_pose(kind: str) -> None:
     agent.reset()
     errors = []
     for _ in range(900):
-        obs, _, term, trunc, info = env.step(agent.act(obs, info))
+        obs, _, term, _trunc, info = env.step(agent.act(obs, info))
         errors.append(np.abs(obs[OBSERVATION.slice("joint_errors")]).max())
         assert not term
     assert errors[-1] < 1e-3  # joint pose reached (rad or m)

@@ -110,7 +110,7 @@ def test_subproc_vec_env_works() -> None:
         venv.seed(0)
         obs = venv.reset()
         assert obs.shape == (2, 34)
-        obs, rewards, dones, infos = venv.step(np.zeros((2, 4), np.float32))
+        obs, rewards, _dones, infos = venv.step(np.zeros((2, 4), np.float32))
         assert obs.shape == (2, 34) and np.all(np.isfinite(rewards)) and len(infos) == 2
     finally:
         venv.close()
@@ -290,7 +290,7 @@ def test_non_finite_state_ends_the_episode() -> None:
     env = CraneWindEnv()
     env.reset(seed=0)
     env.episode.state[S_Y + Y_CABLE_RATE] = np.nan  # corrupt ξ̇ (as a diverging model would)
-    obs, reward, term, trunc, info = env.step(np.zeros(4, np.float32))
+    obs, reward, term, _trunc, info = env.step(np.zeros(4, np.float32))
     assert term and info["failure"] == "non_finite"
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)
 

@@ -30,6 +30,7 @@ def test_rllib_ppo_trains_through_the_vector_entry_point(tmp_path: Path) -> None
         capture_output=True,
         text=True,
         timeout=300,
+        check=False,
     )
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     record = json.loads((out / "history.json").read_text())

@@ -160,7 +160,7 @@ def _linear_residual(commands: np.ndarray, omega: float, joint: int = 1) -> floa
     cmd = np.zeros((len(commands), 4))
     cmd[:, joint] = commands
     inf = np.full(4, np.inf)
-    q, qd, qdd = plan_joint_trajectory(
+    _q, qd, qdd = plan_joint_trajectory(
         np.zeros(4), np.zeros(4), cmd, np.asarray(CRANE.max_speeds), CRANE.max_accelerations, -inf, inf, DT
     )
     assert abs(qd[-1, joint]) < 1e-12 and abs(qdd[-5:, joint]).max() == 0.0  # the move is over

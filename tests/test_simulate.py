@@ -36,7 +36,7 @@ def test_result_arrays_are_sampled_from_zero_to_duration() -> None:
 def test_callable_and_array_controls_agree() -> None:
     cycle = paper_cycle(duration=5.0)
     a = simulate(cycle, duration=5.0, method="rk4")
-    b = simulate(lambda t: cycle[int(round(t / 0.1))], duration=5.0, method="rk4")
+    b = simulate(lambda t: cycle[round(t / 0.1)], duration=5.0, method="rk4")
     assert np.array_equal(a.states, b.states)
     # commands beyond ±1 are clipped, as the actuators would
     c = simulate(2.0 * cycle, duration=5.0, method="rk4")
@@ -54,13 +54,13 @@ def test_wind_direction_and_absolute_vs_relative() -> None:
 
 def test_fixed_area_keeps_the_initial_area() -> None:
     case = crane_env.PAPER_PENDULUMS["spatial"]
-    kw = dict(
-        duration=5.0,
-        wind_speed=10.0,
-        relative_wind=False,
-        initial_offset=case.offset,
-        initial_velocity=case.velocity,
-    )
+    kw = {
+        "duration": 5.0,
+        "wind_speed": 10.0,
+        "relative_wind": False,
+        "initial_offset": case.offset,
+        "initial_velocity": case.velocity,
+    }
     fixed = simulate(fixed_area=True, **kw)
     variable = simulate(**kw)
     load = LoadParams()

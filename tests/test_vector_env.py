@@ -67,8 +67,8 @@ def test_parallel_batch_is_bitwise_equal_to_the_serial_one() -> None:
 
     ser._step_batch = task.step_batch  # force the serial kernel
     assert par._step_batch is task.step_batch_parallel
-    o1, _ = par.reset(seed=0)
-    o2, _ = ser.reset(seed=0)
+    _o1, _ = par.reset(seed=0)
+    _o2, _ = ser.reset(seed=0)
     rng = np.random.default_rng(0)
     for _ in range(120):
         a = _actions(rng, n)
@@ -84,7 +84,7 @@ def test_same_step_autoreset_reports_the_final_observation() -> None:
     venv.reset(seed=0)
     single.reset(seed=0)
     for k in range(5):
-        obs, rew, term, trunc, infos = venv.step(np.zeros((2, 4)))
+        obs, rew, _term, trunc, infos = venv.step(np.zeros((2, 4)))
         sobs, srew, *_ = single.step(np.zeros(4))
     assert np.all(trunc) and "final_obs" in infos
     assert np.array_equal(infos["final_obs"][0], sobs) and rew[0] == srew
@@ -119,7 +119,7 @@ def test_sb3_adapter_trains_on_the_native_batch() -> None:
     assert obs.shape == (4, 34)
     # SB3 semantics: an episode end resets at once and hands over the terminal observation
     for _ in range(50):
-        obs, rewards, dones, infos = venv.step(np.zeros((4, 4), np.float32))
+        obs, _rewards, dones, infos = venv.step(np.zeros((4, 4), np.float32))
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
     assert all(i["terminal_observation"].shape == (34,) for i in infos) and np.all(
         obs[:, OBSERVATION.index("time_left")] == 1.0

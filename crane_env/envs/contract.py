@@ -25,23 +25,23 @@ from ..physics.params import JOINT_NAMES, MODEL_SIZE, CraneParams
 from ..physics.wind import WIND_PARAMS_SIZE, WIND_STATE_SIZE
 
 __all__ = [
-    "OBSERVATION",
-    "OBSERVATION_NO_WIND",
+    "CONFIG",
+    "EPISODE",
     "INFO",
     "INFO_MEASUREMENTS",
-    "REWARD_TERMS",
+    "OBSERVATION",
+    "OBSERVATION_NO_WIND",
     "REWARD_PARAMETERS",
-    "RewardTerm",
-    "CONFIG",
-    "TASK_STATE",
-    "EPISODE",
+    "REWARD_TERMS",
     "SCRATCH",
-    "observation_bounds",
+    "TASK_STATE",
+    "RewardTerm",
     "info_dict",
-    "unbatch_info",
-    "reward_table",
     "info_table",
+    "observation_bounds",
     "observation_table",
+    "reward_table",
+    "unbatch_info",
 ]
 
 _JOINT_UNITS = ("rad", "m", "rad", "m")

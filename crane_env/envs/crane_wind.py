@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -12,6 +12,9 @@ from gymnasium import spaces
 from ..physics.failures import failure_name
 from . import contract, task
 from .episode import EnvOptions, Episode, draw_episode
+
+if TYPE_CHECKING:
+    from ..rendering import CraneRenderer
 
 __all__ = ["CraneWindEnv", "info_from_buffer", "make_for_gymnasium", "observation_space_for", "render_frame"]
 
@@ -207,7 +210,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
       in calm air; a ``wind=`` template that sets a field another option owns is refused.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    # gymnasium declares metadata as a plain attribute, not a ClassVar
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         self.options = EnvOptions.create(**kwargs)
@@ -230,7 +234,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         )  # the wind's streams, advanced by the kernel
         self._episode: Episode | None = None
         self._done = False
-        self._renderer = None
+        self._renderer: CraneRenderer | None = None
 
     @property
     def episode(self) -> Episode:
@@ -278,7 +282,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             self.render()
         return self._obs.copy(), float(reward), terminated, truncated, info_from_buffer(self._info)
 
-    def render(self) -> np.ndarray | None:
+    # gymnasium annotates render() with an unbound type variable; this one returns RGB frames
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None

@@ -46,7 +46,8 @@ class CraneWindVectorEnv(VectorEnv):
     with its ``_key`` mask.
     """
 
-    metadata = {
+    # gymnasium declares metadata as a plain attribute, not a ClassVar
+    metadata = {  # noqa: RUF012
         "render_modes": ["rgb_array"],
         "render_fps": CraneWindEnv.metadata["render_fps"],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
@@ -234,7 +235,8 @@ class CraneWindVectorEnv(VectorEnv):
             raise RuntimeError("call reset() first")
         return ep
 
-    def render(self) -> tuple[np.ndarray, ...] | None:
+    # gymnasium annotates render() with an unbound type variable; this one returns RGB frames
+    def render(self) -> tuple[np.ndarray, ...] | None:  # type: ignore[override]
         if self.render_mode is None:
             return None
         from ..rendering import CraneRenderer

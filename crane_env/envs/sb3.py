@@ -60,7 +60,7 @@ class CraneWindSB3VecEnv(VecEnv):
         out = [unbatch_info(infos, i) for i in range(self.num_envs)]
         for i in np.flatnonzero(dones):
             self.reset_infos[i] = out[i]  # SAME_STEP: the top-level info is the new episode's first
-            out[i] = unbatch_info(infos["final_info"], i)
+            out[i] = unbatch_info(infos["final_info"], int(i))
             out[i]["terminal_observation"] = infos["final_obs"][i]
             out[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         return obs, rewards.astype(np.float32), dones, out

@@ -28,20 +28,20 @@ from .params import M_ATTACH, M_G, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0
 from .rotation import bryant_angles, quat_derivative, quat_rotation
 
 __all__ = [
+    "AUX",
     "AUX_AREA",
     "AUX_FORCE",
     "AUX_SIZE",
     "AUX_TENSION",
     "MAX_MODEL_SWAY",
+    "MEASUREMENT",
     "OBS_SIZE",
     "STATE",
     "STATE_SIZE",
     "Y_CABLE",
     "Y_CABLE_RATE",
-    "Y_QUAT",
     "Y_OMEGA",
-    "AUX",
-    "MEASUREMENT",
+    "Y_QUAT",
     "cable_vector",
     "mechanical_energy",
     "observe",

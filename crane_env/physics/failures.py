@@ -12,12 +12,12 @@ import numpy as np
 __all__ = [
     "FAILURES",
     "FAILURE_NAMES",
-    "FAIL_NONE",
-    "FAIL_SLACK",
-    "FAIL_NONFINITE",
-    "FAIL_SWAY_LIMIT",
-    "FAIL_SWAY",
     "FAIL_GROUND",
+    "FAIL_NONE",
+    "FAIL_NONFINITE",
+    "FAIL_SLACK",
+    "FAIL_SWAY",
+    "FAIL_SWAY_LIMIT",
     "failure_name",
     "failure_names",
 ]
