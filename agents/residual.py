@@ -21,7 +21,11 @@ class ResidualVecEnv(VecEnvWrapper):
     """SB3 VecEnv wrapper that adds each sub-environment's reference action to the policy's.
 
     Place it directly on the raw environments (below VecNormalize): the references read raw
-    observations.
+    observations. Each reference is called ``act(obs, info)`` with its sub-environment's latest
+    observation and info, as in an evaluation loop (:func:`agents.benchmark.run_episode`): the info of
+    ``reset`` (SB3's ``venv.reset_infos``, also after an automatic reset at an episode's end), else
+    that of the last step, without the keys SB3 adds to it (:data:`SB3_INFO_KEYS`). The infos are
+    those ``venv`` provides: a VecEnv that reports ``{}`` gives the references ``{}``.
 
     Args:
         venv: the environments.
@@ -38,24 +42,47 @@ class ResidualVecEnv(VecEnvWrapper):
         self.reference, self.scale = reference, float(scale)
         self.references = [load_agent(reference) for _ in range(venv.num_envs)]
         self._obs: np.ndarray | None = None
+        self._infos: list[dict[str, Any]] = [{} for _ in range(venv.num_envs)]
 
     def reset(self) -> np.ndarray:
-        self._obs = self.venv.reset()
+        self._obs = _array(self.venv.reset())
+        self.reset_infos = list(self.venv.reset_infos)  # for the wrappers above
+        self._infos = [_env_info(info) for info in self.reset_infos]
         for ref in self.references:
             ref.reset()
         return self._obs
 
     def step_async(self, actions: np.ndarray) -> None:
         assert self._obs is not None, "reset() first"
-        ref = np.stack([r.act(o, {}) for r, o in zip(self.references, self._obs)])
+        ref = np.stack([r.act(o, i) for r, o, i in zip(self.references, self._obs, self._infos)])
         self.venv.step_async(np.clip(ref + self.scale * np.asarray(actions), -1.0, 1.0))
 
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
+        obs = _array(obs)
+        self.reset_infos = list(self.venv.reset_infos)
+        self._infos = [_env_info(info) for info in infos]
         for i in np.flatnonzero(dones):  # that sub-environment already started a new episode
+            self._infos[i] = _env_info(self.reset_infos[i])
             self.references[i].reset()
         self._obs = obs
         return obs, rewards, dones, infos
+
+
+#: Keys SB3's VecEnvs add to an environment's step info (not the environment's own).
+SB3_INFO_KEYS = ("TimeLimit.truncated", "terminal_observation")
+
+
+def _array(obs: Any) -> np.ndarray:
+    """A batch of Box observations (the references act on one array per sub-environment)."""
+    if not isinstance(obs, np.ndarray):
+        raise TypeError(f"ResidualVecEnv: expected array observations, got {type(obs).__name__}")
+    return obs
+
+
+def _env_info(info: dict[str, Any]) -> dict[str, Any]:
+    """The environment's own info from an SB3 VecEnv's info dict."""
+    return {k: v for k, v in info.items() if k not in SB3_INFO_KEYS}
 
 
 class ResidualAgent:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -116,3 +118,62 @@ def test_direct_agent_goes_straight_to_the_target_pose(kind: str) -> None:
     assert errors[-1] < 1e-3  # joint pose reached (rad or m)
     assert max(errors[300:]) < 0.2  # the move was over by 30 s: only the trim is left after it
     assert info["position_error"] < 0.1 and np.degrees(info["sway_angle"]) < 3.0
+
+
+class _Recorder:
+    """A reference agent that records the info (and the action) of every act() call."""
+
+    def __init__(self, agent: Agent) -> None:
+        self.agent, self.name = agent, agent.name
+        self.calls: list[tuple[dict, np.ndarray]] = []
+
+    def reset(self) -> None:
+        self.agent.reset()
+
+    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        action = self.agent.act(obs, info)
+        self.calls.append((copy.deepcopy(info), action.copy()))
+        return action
+
+
+def test_residual_references_get_the_info_an_evaluation_loop_gives(monkeypatch) -> None:
+    """In training (ResidualVecEnv over an SB3 VecEnv, with its automatic resets) a reference is called
+    with the same info as in the benchmark's loop on the same seed: the reset's, then each step's."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.benchmark import run_episode
+    from agents.residual import ResidualVecEnv
+
+    steps, seed, n_envs = 12, 7, 2  # two episodes of `steps` in each sub-environment
+
+    def make() -> gym.Env:
+        return gym.make("CraneWind-v0", max_episode_steps=steps)
+
+    real_load = agents.load_agent
+    recorders: list[_Recorder] = []
+
+    def load(name: str) -> _Recorder:
+        recorders.append(_Recorder(real_load(name)))
+        return recorders[-1]
+
+    monkeypatch.setattr(agents, "load_agent", load)
+    venv = DummyVecEnv([make] * n_envs)
+    venv.seed(seed)  # sub-environment i: seed + i
+    residual = ResidualVecEnv(venv, "zv", 0.3)  # zv reads info["joints"]
+    residual.reset()
+    for _ in range(2 * steps):
+        residual.step(np.zeros((n_envs, 4), np.float32))  # no correction: the reference's actions
+
+    for i, recorder in enumerate(recorders):
+        plain = _Recorder(real_load("zv"))
+        env = make()
+        run_episode(env, plain, seed + i)  # the benchmark's loop
+        obs, info = env.reset()  # the next episode, as SB3's autoreset starts it
+        plain.reset()
+        for _ in range(steps):
+            obs, _, _, _, info = env.step(plain.act(obs, info))
+        assert len(recorder.calls) == len(plain.calls) == 2 * steps
+        assert recorder.calls[0][0] and "joints" in recorder.calls[0][0]  # not {}
+        for k, ((got, got_action), (want, want_action)) in enumerate(zip(recorder.calls, plain.calls)):
+            np.testing.assert_equal(got, want, err_msg=f"env {i}, call {k}")
+            np.testing.assert_array_equal(got_action, want_action)
