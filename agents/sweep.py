@@ -309,9 +309,12 @@ def summary_markdown(rows: Sequence[Mapping[str, Any]], spec: Mapping[str, Any])
     lines = [
         f"# Sweep `{spec['name']}`",
         "",
-        f"{done} of {len(rows)} trials done. Each trial: train.py, then the benchmark in stochastic wind at the "
-        f"trial's level ({spec['benchmark'].get('episodes', 20)} episodes from seed {spec['benchmark'].get('seed', 0)}); "
-        "mean ± std over the seeds (a settle time is the median over the settled episodes).",
+        (
+            f"{done} of {len(rows)} trials done. Each trial: train.py, then the benchmark in stochastic wind "
+            f"at the trial's level ({spec['benchmark'].get('episodes', 20)} episodes from seed "
+            f"{spec['benchmark'].get('seed', 0)}); "
+            "mean ± std over the seeds (a settle time is the median over the settled episodes)."
+        ),
         "",
         "| algo | wind level (m/s) | randomize_load | seeds | "
         + " | ".join(METRIC_LABELS[m] for m in METRICS)

@@ -84,7 +84,8 @@ def _sweep(out: Path, *extra: str) -> subprocess.Popen:
         stderr=subprocess.STDOUT,
         text=True,
         env={**os.environ, "RAY_DEDUP_LOGS": "0"},
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # not inherited as ignored
+        # not inherited as ignored; only signal.signal runs between fork and exec
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509
     )
 
 
@@ -114,7 +115,8 @@ def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
     log, _ = resumed.communicate(timeout=240)
     assert resumed.returncode == 0, log[-3000:]
     assert (first[0] / "run" / "run.json").stat().st_mtime_ns == stamp  # the finished trial was not redone
-    rows = list(csv.DictReader(open(out / "results.csv")))
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
     assert sorted(r["algo"] for r in rows) == ["ppo", "sac"] and all(r["status"] == "done" for r in rows)
     for r in rows:
         assert Path(r["best_checkpoint"]).exists() and 0.0 <= float(r["success_rate"]) <= 1.0

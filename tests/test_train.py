@@ -26,6 +26,7 @@ def _default_sigint() -> None:
 def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, str(ROOT / "train.py"), *args, "--no-progress"],
+        check=False,
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -130,8 +131,13 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
         "--no-progress",
     ]
     # a child of a background job inherits an ignored SIGINT, which Python then leaves ignored
-    proc = subprocess.Popen(
-        cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint
+    proc = subprocess.Popen(  # only signal.signal runs between fork and exec
+        cmd,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,  # noqa: PLW1509
     )
     deadline = time.time() + 120
     while time.time() < deadline and not (out / "run.json").exists():
