@@ -3,8 +3,8 @@
     python -m agents.sweep --config sweeps/smoke.yml --out DIR [--address auto] [--resume]
 
 A sweep file (YAML, plain data) names a grid or a random search over trial parameters. Every trial runs
-``train.py``'s own ``main`` (the same code path, loaded from the repository, no copy) into its trial
-folder, then the benchmark (:mod:`agents.benchmark`) on the model train.py kept, in the trial's wind
+:func:`agents.training.main` (what ``train.py`` runs: the same code path, no copy) into its trial
+folder, then the benchmark (:mod:`agents.benchmark`) on the model the training kept, in the trial's wind
 level and load setting. When all trials are done, the sweep writes
 
 * ``DIR/results.csv``: one row per trial: its parameters, status, best checkpoint, benchmark metrics;
@@ -32,7 +32,7 @@ Sweep file keys::
     train:                           # train.py options for every trial
       timesteps: 300000
       n_envs: 16
-      config: {ppo: agents/hyperparams/ppo_residual.yml, sac: agents/hyperparams/sac_residual.yml}
+      config: {ppo: agents/hyperparams/ppo_residual.yml, sac: sac_residual.yml}  # a path or a shipped file
       overrides: {sac: {learning_starts: 1000}}   # per-algorithm hyperparameter overrides
     benchmark: {episodes: 20, seed: 0}           # stochastic wind at the trial's level
 """
@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.util
 import json
 import math
 import statistics
@@ -53,7 +52,8 @@ from typing import Any
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
+from . import training
+
 ENV_KEYS = ("wind_speed", "randomize_load")  # trial parameters that set the environment
 SCRIPT_PARAMS = ("algo", "seed")  # trial parameters that are train.py options
 TRAIN_OPTIONS = ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq")
@@ -79,8 +79,10 @@ __all__ = ["gather", "load_sweep", "main", "param_space", "run_trial", "trial_me
 
 # --- the sweep file ------------------------------------------------------------------------------
 def load_sweep(path: Path) -> dict[str, Any]:
-    """Read and check a sweep file (ValueError naming the key); relative paths are resolved against the
-    repository root, so trials find them whatever their working directory."""
+    """Read and check a sweep file (ValueError naming the key). Hyperparameter files are resolved as
+    ``train.py --config`` does (:func:`agents.training.resolve_config`: a path from the working
+    directory, else a file shipped in the package) and made absolute, so trials find them whatever
+    their working directory."""
     with open(path) as f:
         spec = yaml.safe_load(f)
     if not isinstance(spec, dict):
@@ -131,7 +133,7 @@ def load_sweep(path: Path) -> dict[str, Any]:
     configs = train.get("config") or {}
     if not isinstance(configs, dict):
         raise ValueError("train: config: expected a mapping algo -> YAML file")
-    train["config"] = {a: str((ROOT / c).resolve()) for a, c in configs.items()}
+    train["config"] = {a: str(training.resolve_config(c).resolve()) for a, c in configs.items()}
     for a, c in train["config"].items():
         if not Path(c).exists():
             raise ValueError(f"train: config: {a}: {c} does not exist")
@@ -161,16 +163,6 @@ def param_space(spec: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # --- one trial -------------------------------------------------------------------------------------
-def _train_module() -> Any:
-    """train.py itself, loaded from the repository (it is a script, not part of the package)."""
-    spec = importlib.util.spec_from_file_location("crane_wind_train", ROOT / "train.py")
-    if spec is None or spec.loader is None:
-        raise RuntimeError(f"cannot load {ROOT / 'train.py'}")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def train_argv(params: Mapping[str, Any], out: Path) -> list[str]:
     """The train.py command line of a trial (its parameters, the sweep's train options)."""
     fixed = params.get("_train", {})
@@ -236,15 +228,15 @@ def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None)
 
 
 def run_trial(params: dict[str, Any]) -> None:
-    """Ray Tune's function trainable: train.py into the trial folder, then the benchmark; reports once."""
+    """Ray Tune's function trainable: the training into the trial folder, then the benchmark; reports once."""
     from ray import tune
 
     trial_dir = Path(tune.get_context().get_trial_dir())
     run = trial_dir / "run"
     start = time.time()
-    code = _train_module().main(train_argv(params, run))
+    code = training.main(train_argv(params, run))
     if code != 0:
-        raise RuntimeError(f"train.py exited with {code}")
+        raise RuntimeError(f"agents.training exited with {code}")
     metrics = trial_metrics(run, params, trial_dir / "benchmark")
     metrics["train_and_benchmark_s"] = time.time() - start
     tune.report(metrics)

@@ -15,7 +15,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.sweep import ROOT, load_sweep, train_argv
+from agents.sweep import load_sweep, train_argv
+from agents.training import HYPERPARAMS
+
+ROOT = Path(__file__).resolve().parent.parent
 
 SMOKE = ROOT / "sweeps" / "smoke.yml"
 
@@ -64,7 +67,7 @@ def test_trial_parameters_become_train_py_options() -> None:
     argv.remove("--no-progress")
     opts = dict(zip(argv[::2], argv[1::2]))
     assert opts["--algo"] == "sac" and opts["--seed"] == "3" and opts["--timesteps"] == "512"
-    assert opts["--config"] == str(ROOT / "agents/hyperparams/sac.yml")  # resolved against the repo
+    assert opts["--config"] == str(HYPERPARAMS / "sac.yml")  # the package's file, absolute
     override = json.loads(opts["--override"])
     assert (
         override["env_kwargs"]

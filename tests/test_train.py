@@ -1,13 +1,17 @@
-"""train.py: smoke runs of both algorithms, a trained model acting through load_agent, Ctrl-C and --resume."""
+"""agents.training (train.py): smoke runs of both algorithms, a trained model acting through load_agent,
+Ctrl-C and --resume, and the wheel: it ships the training, its hyperparameters and the trained models,
+and the installed package finds them from any directory."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +28,9 @@ def _default_sigint() -> None:
 
 
 def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.training ARGS`` (the Ctrl-C test goes through train.py, the thin CLI)."""
     return subprocess.run(
-        [sys.executable, str(ROOT / "train.py"), *args, "--no-progress"],
+        [sys.executable, "-m", "agents.training", *args, "--no-progress"],
         check=False,
         cwd=ROOT,
         capture_output=True,
@@ -304,10 +309,9 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
 
 
 def test_linear_schedules_decay_to_zero_and_bad_strings_raise() -> None:
-    sys.path.insert(0, str(ROOT))
-    import train
+    from agents import training
 
-    kwargs = train.resolve_schedules({"learning_rate": "lin_3e-4", "clip_range": 0.2, "n_steps": 8})
+    kwargs = training.resolve_schedules({"learning_rate": "lin_3e-4", "clip_range": 0.2, "n_steps": 8})
     lr = kwargs["learning_rate"]
     # SB3 calls schedules with the progress remaining: 1 at the start, 0 at the end
     assert (
@@ -315,6 +319,105 @@ def test_linear_schedules_decay_to_zero_and_bad_strings_raise() -> None:
     )
     assert kwargs["clip_range"] == 0.2 and kwargs["n_steps"] == 8
     with pytest.raises(ValueError, match="learning_rate"):
-        train.resolve_schedules({"learning_rate": "exp_3e-4"})
+        training.resolve_schedules({"learning_rate": "exp_3e-4"})
     with pytest.raises(ValueError, match="clip_range"):
-        train.resolve_schedules({"clip_range": "lin_x"})
+        training.resolve_schedules({"clip_range": "lin_x"})
+
+
+# --- the wheel ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    """A wheel of the package, built offline from a copy of the sources (the checkout stays clean)."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    src = tmp / "src"
+    src.mkdir()
+    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", "*.egg-info", "build")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    for name in ("crane_env", "agents"):
+        shutil.copytree(ROOT / name, src / name, ignore=ignore)
+    cmd = [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "--no-build-isolation", "-q"]
+    res = subprocess.run(
+        [*cmd, "-w", str(tmp / "dist")], check=False, capture_output=True, text=True, timeout=300
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    (built,) = (tmp / "dist").glob("crane_wind-*.whl")
+    return built
+
+
+def test_wheel_ships_the_training_its_hyperparameters_and_the_models(wheel: Path) -> None:
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert {"agents/training.py", "agents/sweep.py", "agents/residual.py"} <= names
+    configs = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "agents/hyperparams").glob("*.yml"))
+    assert "agents/hyperparams/ppo_residual.yml" in configs and set(configs) <= names
+    for algo in ("ppo", "sac"):
+        shipped = sorted(
+            p.relative_to(ROOT).as_posix() for p in (ROOT / "agents/models" / algo).rglob("*") if p.is_file()
+        )
+        assert f"agents/models/{algo}/best_model.zip" in shipped
+        assert f"agents/models/{algo}/best_model_vecnormalize.pkl" in shipped
+        assert set(shipped) <= names, set(shipped) - names
+
+
+INSTALLED_CHECK = """
+import sys
+from pathlib import Path
+
+site = Path(sys.argv[1]).resolve()
+import agents
+from agents import sweep, training
+
+assert Path(agents.__file__).resolve().is_relative_to(site), agents.__file__
+assert training.HYPERPARAMS.is_relative_to(site) and sweep.training is training
+for name in ("ppo.yml", "agents/hyperparams/ppo_residual.yml", "agents/hyperparams/sac_residual.yml"):
+    path = training.resolve_config(name)
+    assert path.is_relative_to(site), (name, path)
+    assert training.load_hyperparams(path)["n_envs"] >= 1
+# only a bare name or agents/hyperparams/<name> falls back to the shipped files
+assert training.resolve_config("elsewhere/ppo.yml") == Path("elsewhere/ppo.yml")
+spec = sweep.load_sweep(Path(sys.argv[2]))  # configs spelled agents/hyperparams/<name>
+assert all(Path(c).is_relative_to(site) for c in spec["train"]["config"].values()), spec["train"]
+for algo in ("ppo", "sac"):
+    assert (agents.MODELS_DIR / algo / "best_model.zip").is_file()
+    assert agents.MODELS_DIR.is_relative_to(site)
+print("ok")
+"""
+
+
+def test_the_installed_package_finds_its_files_from_any_directory(wheel: Path, tmp_path: Path) -> None:
+    """The wheel unpacked (as pip installs it) and run from an unrelated directory: the training's
+    default and named configs, the sweep's configs and the shipped models all come from the package."""
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.copy(ROOT / "sweeps" / "smoke.yml", elsewhere / "smoke.yml")
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    check = subprocess.run(
+        [sys.executable, "-c", INSTALLED_CHECK, str(site), "smoke.yml"],
+        check=False,
+        cwd=elsewhere,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert check.returncode == 0 and check.stdout.strip() == "ok", check.stderr[-3000:]
+    usage = subprocess.run(
+        [sys.executable, "-m", "agents.training", "--help"],
+        check=False,
+        cwd=elsewhere,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert usage.returncode == 0 and "--resume" in usage.stdout, usage.stderr[-3000:]
+
+
+def test_training_and_sweep_reach_nothing_outside_the_package() -> None:
+    """No path climbs out of agents/ (the repository's train.py, sweeps/ or hyperparams by ../)."""
+    for name in ("training.py", "sweep.py"):
+        source = (ROOT / "agents" / name).read_text()
+        for pattern in ("parent.parent", "parents[", "spec_from_file_location", '"../', "'../"):
+            assert pattern not in source, f"agents/{name}: {pattern}"
