@@ -15,7 +15,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.sweep import ROOT, load_sweep, train_argv
+from agents.sweep import load_sweep, train_argv
+from agents.training import HYPERPARAMS
+
+ROOT = Path(__file__).resolve().parent.parent
 
 SMOKE = ROOT / "sweeps" / "smoke.yml"
 
@@ -64,7 +67,7 @@ def test_trial_parameters_become_train_py_options() -> None:
     argv.remove("--no-progress")
     opts = dict(zip(argv[::2], argv[1::2]))
     assert opts["--algo"] == "sac" and opts["--seed"] == "3" and opts["--timesteps"] == "512"
-    assert opts["--config"] == str(ROOT / "agents/hyperparams/sac.yml")  # resolved against the repo
+    assert opts["--config"] == str(HYPERPARAMS / "sac.yml")  # the package's file, absolute
     override = json.loads(opts["--override"])
     assert (
         override["env_kwargs"]
@@ -84,7 +87,8 @@ def _sweep(out: Path, *extra: str) -> subprocess.Popen:
         stderr=subprocess.STDOUT,
         text=True,
         env={**os.environ, "RAY_DEDUP_LOGS": "0"},
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # not inherited as ignored
+        # not inherited as ignored; only signal.signal runs between fork and exec
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509
     )
 
 
@@ -114,7 +118,8 @@ def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
     log, _ = resumed.communicate(timeout=240)
     assert resumed.returncode == 0, log[-3000:]
     assert (first[0] / "run" / "run.json").stat().st_mtime_ns == stamp  # the finished trial was not redone
-    rows = list(csv.DictReader(open(out / "results.csv")))
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
     assert sorted(r["algo"] for r in rows) == ["ppo", "sac"] and all(r["status"] == "done" for r in rows)
     for r in rows:
         assert Path(r["best_checkpoint"]).exists() and 0.0 <= float(r["success_rate"]) <= 1.0
