@@ -131,7 +131,7 @@ def _frame_along(u: np.ndarray, side_hint: np.ndarray) -> np.ndarray:
 
 def _lerp_color(a: tuple[int, int, int], b: tuple[int, int, int], t: float) -> tuple[int, int, int]:
     t = min(max(t, 0.0), 1.0)
-    return tuple(int(round(a[i] + (b[i] - a[i]) * t)) for i in range(3))  # type: ignore[return-value]
+    return tuple(round(a[i] + (b[i] - a[i]) * t) for i in range(3))  # type: ignore[return-value]
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:
@@ -498,7 +498,7 @@ class CraneRenderer:
 
         bg = pygame.Surface((self.width, self.height))
         cam = self._camera
-        horizon = int(round(cam.horizon_y))
+        horizon = round(cam.horizon_y)
         for y in range(self.height):
             if y < horizon:
                 t = y / max(horizon, 1)
@@ -684,7 +684,7 @@ class CraneRenderer:
         import pygame
 
         r = max(4, round(self.height / 55))
-        center = (int(round(x)), int(round(y)))
+        center = (round(x), round(y))
         pygame.draw.circle(self.surface, (255, 255, 255), center, r + 2, 2)
         pygame.draw.circle(self.surface, TARGET_COLOR, center, r, 2)
         for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
@@ -830,7 +830,7 @@ class CraneRenderer:
             pygame.draw.line(surf, WIND_COLOR, (cx, cy), base, max(2, round(iw / 40)))
             wings = [(base + nrm * head * 0.5).tolist(), (base - nrm * head * 0.5).tolist()]
             pygame.draw.polygon(surf, WIND_COLOR, [tip.tolist(), *wings])
-        pygame.draw.circle(surf, WIND_COLOR, (int(round(cx)), int(round(cy))), 3)
+        pygame.draw.circle(surf, WIND_COLOR, (round(cx), round(cy)), 3)
         speed = float(np.linalg.norm(f.wind))
         lbl = self._font_small.render(f"wind {speed:.1f} m/s", True, TEXT_COLOR)
         surf.blit(lbl, (ix + (iw - lbl.get_width()) / 2, iy + ih - label_h - 1))

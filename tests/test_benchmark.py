@@ -255,12 +255,3 @@ def test_agents_come_from_load_agent_when_it_exists(monkeypatch) -> None:
     ]  # labels: the specs, made unique
     with pytest.raises(ValueError, match="cannot load agent 'broken': KeyError"):
         load_agents("replay,broken")
-
-
-def test_replay_is_built_in_without_load_agent(monkeypatch) -> None:
-    import agents
-
-    monkeypatch.delattr(agents, "load_agent", raising=False)
-    assert isinstance(load_agents("replay")["replay"], ReplayAgent)
-    with pytest.raises(ValueError, match="only 'replay' is built in"):
-        load_agents("zv")

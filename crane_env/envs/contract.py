@@ -288,6 +288,9 @@ TASK_STATE = Layout(
         Field("previous_action", 4, "-", "the last clipped action"),
         Field("step", 1, "-", "steps taken in this episode"),
         Field("load_height", 1, "m", "height of C at the last measurement (for the wind profile)"),
+        Field(
+            "pending_failure", 1, "-", "failure code of an invalid initial state, reported by the first step"
+        ),
         Field("wind_process", WIND_STATE_SIZE, "-", "the wind process (crane_env.physics.wind.WIND_STATE)"),
         Field("wind_now", 3, "m/s", "wind at the reference height over the current period"),
     ],

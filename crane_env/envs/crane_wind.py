@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -11,12 +12,19 @@ from gymnasium import spaces
 
 from ..physics.failures import failure_name
 from . import contract, task
-from .episode import EnvOptions, Episode, draw_episode
+from .episode import EnvOptions, Episode, check_seed, draw_episode
 
 if TYPE_CHECKING:
     from ..rendering import CraneRenderer
 
-__all__ = ["CraneWindEnv", "info_from_buffer", "make_for_gymnasium", "observation_space_for", "render_frame"]
+__all__ = [
+    "CraneWindEnv",
+    "check_action",
+    "info_from_buffer",
+    "make_for_gymnasium",
+    "observation_space_for",
+    "render_frame",
+]
 
 
 def observation_space_for(options: EnvOptions) -> spaces.Box:
@@ -66,6 +74,19 @@ def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
         time=float(buf[task.I_TIME]),
         failure=failure_name(int(buf[task.I_FAILURE])),
     )
+
+
+def check_action(action: Any, shape: tuple[int, ...] = (4,), name: str = "action") -> np.ndarray:
+    """``action`` as a float64 array of exactly ``shape``, or a ValueError naming ``name`` (a wrong
+    shape is never reshaped: a (2, 2) array is not four commands). NaN is left to the kernel, which
+    refuses it without touching the state."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {shape} numbers, got {action!r}") from None
+    if a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
+    return a
 
 
 def make_for_gymnasium(**kwargs: Any) -> CraneWindEnv:
@@ -233,7 +254,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             task.N_STREAMS, dtype=np.uint64
         )  # the wind's streams, advanced by the kernel
         self._episode: Episode | None = None
-        self._done = False
+        # (observation, terminated, truncated, info) of an episode that has ended, until the next reset
+        self._ended: tuple[np.ndarray, bool, bool, dict[str, Any]] | None = None
         self._renderer: CraneRenderer | None = None
 
     @property
@@ -246,24 +268,33 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
-        episode_options = self.options.with_reset_options(options)  # validated before anything changes
-        super().reset(seed=seed)
+        # everything is validated before anything changes
+        episode_options = self.options.with_reset_options(options)
+        super().reset(seed=check_seed(seed))
         self._episode = draw_episode(self.np_random, episode_options)
         ep = self._episode
         self._streams[:] = ep.streams
-        code = task.reset_one(
+        # an invalid initial state (a strong updraft can slacken the rope at t = 0) is not an error:
+        # info["failure"] names it and the first step ends the episode with it
+        task.reset_one(
             ep.state, ep.episode, self._streams, self._config, self._obs, self._info, self._scratch
         )
-        if code != 0:
-            raise RuntimeError(f"the initial state is invalid: {failure_name(code)}")
-        self._done = False
+        self._ended = None
         if self.render_mode == "human":
             self.render()
         return self._obs.copy(), info_from_buffer(self._info)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         ep = self.episode
-        self._action[:] = np.asarray(action, dtype=np.float64).reshape(4)
+        if self._ended is not None:
+            # as Gymnasium's classic-control envs do: warn, and leave the ended episode as it is
+            gym.logger.warn(
+                "step() called after the episode ended (terminated or truncated); call reset(). "
+                "The state is left unchanged and the reward is 0."
+            )
+            obs, terminated, truncated, info = self._ended
+            return obs.copy(), 0.0, terminated, truncated, copy.deepcopy(info)
+        self._action[:] = check_action(action)
         reward, code = task.step_one(
             ep.state,
             ep.episode,
@@ -278,9 +309,12 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"action: must be finite, got {np.asarray(action).tolist()}")
         terminated = code != 0
         truncated = not terminated and int(ep.state[task.S_STEP]) >= self.options.max_episode_steps
+        info = info_from_buffer(self._info)
+        if terminated or truncated:
+            self._ended = (self._obs.copy(), terminated, truncated, copy.deepcopy(info))
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), float(reward), terminated, truncated, info_from_buffer(self._info)
+        return self._obs.copy(), float(reward), terminated, truncated, info
 
     # gymnasium annotates render() with an unbound type variable; this one returns RGB frames
     def render(self) -> np.ndarray | None:  # type: ignore[override]

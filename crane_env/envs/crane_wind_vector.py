@@ -17,10 +17,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..physics.failures import failure_name
 from . import contract, task
 from .crane_wind import CraneWindEnv, observation_space_for, render_frame
-from .episode import EnvOptions, Episode, draw_episode
+from .episode import EnvOptions, Episode, check_seed, draw_episode
 
 __all__ = ["CraneWindVectorEnv"]
 
@@ -97,17 +96,17 @@ class CraneWindVectorEnv(VectorEnv):
         self._step_batch = task.step_batch_parallel if n >= PARALLEL_THRESHOLD else task.step_batch
 
     # --- resets --------------------------------------------------------------------------------
-    def _reset_many(
-        self, indices: np.ndarray, options: Sequence[dict[str, Any] | None] | None = None
-    ) -> None:
-        """Draw new episodes for the sub-environments ``indices`` (each from its own generator) and
-        start them with one kernel call."""
+    def _reset_many(self, indices: np.ndarray, options: Sequence[EnvOptions] | None = None) -> None:
+        """Draw new episodes for the sub-environments ``indices`` (each from its own generator, with
+        its already validated options) and start them with one kernel call. An invalid initial state
+        (a strong updraft can slacken the rope at t = 0) is not an error: that sub-environment's info
+        names the failure and its first step ends the episode with it."""
         for j, i in enumerate(indices):
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
-            ep = draw_episode(rng, self.options.with_reset_options(None if options is None else options[j]))
+            ep = draw_episode(rng, self.options if options is None else options[j])
             self._episodes[i] = ep
             self._states[i] = ep.state
             self._episodes_arr[i] = ep.episode
@@ -124,9 +123,6 @@ class CraneWindVectorEnv(VectorEnv):
             self._scratch,
             codes,
         )
-        if np.any(codes != 0):
-            bad = int(codes[np.flatnonzero(codes)[0]])
-            raise RuntimeError(f"the initial state is invalid: {failure_name(bad)}")
 
     def reset(
         self,
@@ -136,7 +132,7 @@ class CraneWindVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all sub-environments; ``seed`` (int: ``seed + i``, or one per sub-environment) reseeds
         their generators; ``options`` (see :class:`CraneWindEnv`) applies to every one, or give one per
-        sub-environment."""
+        sub-environment. Everything is validated before any sub-environment changes."""
         if options is None or isinstance(options, dict):
             per_env = [options] * self.num_envs
         else:
@@ -151,11 +147,18 @@ class CraneWindVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        seeds = [check_seed(s, f"seed[{i}]") for i, s in enumerate(seeds)]
+        episode_options = [self.options.with_reset_options(o) for o in per_env]
+        rngs = [
+            seeding.np_random(s)[0] if s is not None or self._rngs[i] is None else None
+            for i, s in enumerate(seeds)
+        ]
+        # nothing has changed so far; from here on nothing can fail on the caller's input
+        for i, rng in enumerate(rngs):
+            if rng is not None:
+                self._rngs[i] = rng
         self._fresh_buffers()
-        for i, s in enumerate(seeds):
-            if s is not None or self._rngs[i] is None:
-                self._rngs[i], _ = seeding.np_random(s)
-        self._reset_many(np.arange(self.num_envs), per_env)
+        self._reset_many(np.arange(self.num_envs), episode_options)
         self._needs_reset[:] = False
         return self._obs, self._batch_info(np.ones(self.num_envs, dtype=bool))
 

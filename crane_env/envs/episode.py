@@ -29,6 +29,7 @@ __all__ = [
     "RESET_OPTIONS",
     "EnvOptions",
     "Episode",
+    "check_seed",
     "draw_episode",
     "paper_end_pose",
 ]
@@ -176,6 +177,8 @@ class EnvOptions:
                 )
         # ... and then cleared to their defaults, so that the template holds only what it owns
         put("wind", replace(wind, **{key: getattr(default, key) for key in _WIND_OWNED}))
+        if self.scenario == "paper" and not self.randomize_load:
+            _check_paper_clearance(self.crane_params, self.load_params)
 
     @classmethod
     def create(cls, **kwargs: Any) -> EnvOptions:
@@ -363,6 +366,27 @@ def _hanging_com(pose: np.ndarray, crane: CraneParams, load: LoadParams) -> np.n
     """Centre of mass of a load hanging at rest straight below the tip of ``pose`` (no wind)."""
     tip = tip_position(pose, crane.boom_foot_offset, crane.boom_foot_height)
     return tip - np.array([0.0, 0.0, pose[3] + load.attach_height])
+
+
+def check_seed(seed: Any, name: str = "seed") -> int | None:
+    """A seed for ``np_random``: None or an integer >= 0 (numpy integers too), else ValueError."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"{name}: expected None or an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
+def _check_paper_clearance(crane: CraneParams, load: LoadParams) -> None:
+    """A load that cannot hang clear of the ground at the paper's start and end poses would fail
+    every reset: refuse it up front, naming the field."""
+    for name, pose in (("start", np.asarray(crane.start_pose, dtype=float)), ("end", paper_end_pose(crane))):
+        bottom = float(_hanging_com(pose, crane, load)[2]) - load.height / 2
+        if bottom <= 0.0:
+            raise ValueError(
+                f"load: a {load.height:g} m high box attached {load.attach_height:g} m above its centre "
+                f"hangs {-bottom:.2f} m into the ground at the paper's {name} pose (rope {pose[3]:.2f} m)"
+            )
 
 
 def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams) -> np.ndarray:

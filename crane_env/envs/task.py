@@ -76,6 +76,7 @@ S_QD = TASK_STATE.offset("joint_velocities")
 S_PREV_ACTION = TASK_STATE.offset("previous_action")
 S_STEP = TASK_STATE.offset("step")
 S_Z_LOAD = TASK_STATE.offset("load_height")
+S_PENDING = TASK_STATE.offset("pending_failure")
 S_WIND_PROC = TASK_STATE.offset("wind_process")
 S_WIND_NOW = TASK_STATE.offset("wind_now")
 STATE_LEN = TASK_STATE.size
@@ -300,7 +301,9 @@ def reset_one(
 ) -> int:
     """Observation and info at the start of an episode (``state`` already holds the initial state).
 
-    Returns a failure code (non-zero means the initial state itself is invalid).
+    Returns a failure code. Non-zero means the initial state itself is invalid (a strong updraft can
+    slacken the rope at t = 0, for example): the episode still starts, with the failure in ``info``,
+    and its first step ends it with that failure and the full failure charge, without integrating.
     """
     qdd = scratch[_QDD : _QDD + 4]
     wind_load = scratch[_WIND : _WIND + 3]
@@ -323,6 +326,11 @@ def reset_one(
     for i in range(I_R_POSITION, I_REWARD + 1):
         info[i] = 0.0
     info[I_FAILURE] = code
+    state[S_PENDING] = code
+    if code != FAIL_NONE:
+        for i in range(obs.shape[0]):  # never hand a non-finite observation to the agent
+            if not math.isfinite(obs[i]):
+                obs[i] = 0.0
     return code
 
 
@@ -363,6 +371,17 @@ def step_one(
     for i in range(4):
         if not math.isfinite(action[i]):
             return 0.0, BAD_ACTION
+    pending = int(state[S_PENDING])
+    if pending != FAIL_NONE:  # the initial state was invalid: end here, charged like any failure
+        state[S_PENDING] = 0.0
+        state[S_STEP] += 1.0
+        for i in range(I_R_POSITION, I_REWARD + 1):
+            info[i] = 0.0
+        r_fail = -config[C_W_FAILURE] * (config[C_MAX_STEPS] - state[S_STEP])
+        info[I_R_FAILURE] = r_fail
+        info[I_REWARD] = r_fail
+        info[I_FAILURE] = pending
+        return r_fail, pending
     y = state[S_Y : S_Y + STATE_SIZE]
     q = state[S_Q : S_Q + 4]
     qd = state[S_QD : S_QD + 4]
