@@ -14,13 +14,17 @@ __version__ = "0.1.0"
 from gymnasium.envs.registration import register as _register
 from gymnasium.envs.registration import registry as _registry
 
-if "CraneWind-v0" not in _registry:
-    _register(
-        id="CraneWind-v0",
-        entry_point="crane_env.envs.crane_wind:make_for_gymnasium",
-        vector_entry_point="crane_env.envs.crane_wind_vector:CraneWindVectorEnv",
-        max_episode_steps=900,
-    )
+from .envs.tracks import TRACKS
+
+for _track in TRACKS:  # the four tracks of MODEL.md §9, same spaces, one entry point
+    if _track.id not in _registry:
+        _register(
+            id=_track.id,
+            entry_point="crane_env.envs.crane_wind:make_for_gymnasium",
+            vector_entry_point="crane_env.envs.crane_wind_vector:CraneWindVectorEnv",
+            max_episode_steps=900,
+            kwargs=dict(_track.kwargs),
+        )
 
 __all__ = [
     "JOINT_NAMES",
@@ -29,6 +33,7 @@ __all__ = [
     "CraneParams",
     "LoadParams",
     "PendulumCase",
+    "TRACKS",
     "SimulationResult",
     "initial_state",
     "paper_cycle",

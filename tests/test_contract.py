@@ -78,11 +78,11 @@ def test_readme_tables_are_the_generated_ones(table) -> None:  # type: ignore[no
 def test_observation_names_on_both_envs() -> None:
     env = CraneWindEnv()
     venv = CraneWindVectorEnv(2, observe_wind=False)
-    assert len(env.observation_names) == env.observation_space.shape[0] == 34
-    assert len(venv.observation_names) == venv.single_observation_space.shape[0] == 32
+    assert len(env.observation_names) == env.observation_space.shape[0] == 44
+    assert len(venv.observation_names) == venv.single_observation_space.shape[0] == 42
     assert env.observation_names[:4] == ("slew", "telescope", "luff", "winch")
     assert env.observation_names[-3:] == ("time_left", "anemometer_x", "anemometer_y")
-    assert venv.observation_names == env.observation_names[:32]
+    assert venv.observation_names == env.observation_names[:42]
     obs, info = env.reset(seed=0)
     names = env.observation_names
     assert obs[names.index("winch")] == pytest.approx(info["joints"][3])

@@ -52,8 +52,8 @@ def test_registered_on_import() -> None:
     assert isinstance(env.unwrapped, CraneWindEnv) and env.spec.max_episode_steps == 900
     assert isinstance(gym.make("crane_env:CraneWind-v0").unwrapped, CraneWindEnv)
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
-    assert env.observation_space.shape == (34,) and env.observation_space.dtype == np.float32
-    assert gym.make("CraneWind-v0", observe_wind=False).observation_space.shape == (32,)
+    assert env.observation_space.shape == (OBSERVATION.size,) == (44,) and env.observation_space.dtype == np.float32
+    assert gym.make("CraneWind-v0", observe_wind=False).observation_space.shape == (42,)
 
 
 def test_gymnasium_and_sb3_checkers_pass_without_warnings() -> None:
@@ -109,9 +109,9 @@ def test_subproc_vec_env_works() -> None:
     try:
         venv.seed(0)
         obs = venv.reset()
-        assert obs.shape == (2, 34)
+        assert obs.shape == (2, OBSERVATION.size)
         obs, rewards, _dones, infos = venv.step(np.zeros((2, 4), np.float32))
-        assert obs.shape == (2, 34) and np.all(np.isfinite(rewards)) and len(infos) == 2
+        assert obs.shape == (2, OBSERVATION.size) and np.all(np.isfinite(rewards)) and len(infos) == 2
     finally:
         venv.close()
 

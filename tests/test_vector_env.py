@@ -51,7 +51,7 @@ def _compare_with_single_envs(n: int, steps: int, seed: int) -> int:
 def test_make_vec_uses_the_native_vector_env() -> None:
     venv = gym.make_vec("CraneWind-v0", num_envs=3)
     assert isinstance(venv.unwrapped, CraneWindVectorEnv)
-    assert venv.observation_space.shape == (3, 34) and venv.action_space.shape == (3, 4)
+    assert venv.observation_space.shape == (3, OBSERVATION.size) and venv.action_space.shape == (3, 4)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
 
 
@@ -116,12 +116,12 @@ def test_sb3_adapter_trains_on_the_native_batch() -> None:
     venv = CraneWindSB3VecEnv(num_envs=4, max_episode_steps=50)
     venv.seed(3)
     obs = venv.reset()
-    assert obs.shape == (4, 34)
+    assert obs.shape == (4, OBSERVATION.size)
     # SB3 semantics: an episode end resets at once and hands over the terminal observation
     for _ in range(50):
         obs, _rewards, dones, infos = venv.step(np.zeros((4, 4), np.float32))
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
-    assert all(i["terminal_observation"].shape == (34,) for i in infos) and np.all(
+    assert all(i["terminal_observation"].shape == (OBSERVATION.size,) for i in infos) and np.all(
         obs[:, OBSERVATION.index("time_left")] == 1.0
     )
     model = PPO("MlpPolicy", VecMonitor(venv), n_steps=64, batch_size=64, n_epochs=1, seed=0)

@@ -23,6 +23,7 @@ from ..physics.integrators import DP5_SCRATCH_ROWS
 from ..physics.layout import Field, Layout
 from ..physics.params import JOINT_NAMES, MODEL_SIZE, CraneParams
 from ..physics.wind import WIND_PARAMS_SIZE, WIND_STATE_SIZE
+from .sensors import MAX_DELAY_STEPS, MAX_WINDOW_STEPS
 
 __all__ = [
     "CONFIG",
@@ -144,6 +145,31 @@ OBSERVATION = Layout(
         Field("body_z", 3, "-", "the box's body z axis in the world (its tilt)", (), -1.0, 1.0),
         Field("body_x", 3, "-", "the box's body x axis in the world (its heading)", (), -1.0, 1.0),
         Field("omega", 3, "rad/s", "angular velocity of the box", (), -100.0, 100.0),
+        Field(
+            "load",
+            6,
+            ("kg", "m", "m", "m", "m", "-"),
+            "the load's nominal parameters (rigging plan, load cell): mass, edges a, b, c, attachment h, C_D",
+            (
+                "load_mass",
+                "load_length",
+                "load_width",
+                "load_height",
+                "load_attach_height",
+                "load_drag_coefficient",
+            ),
+            0.0,
+            "load_high",
+        ),
+        Field(
+            "previous_action",
+            4,
+            "-",
+            "the last clipped action (what the action-change term compares with)",
+            tuple(f"previous_{j}" for j in JOINT_NAMES),
+            -1.0,
+            1.0,
+        ),
         Field("time_left", 1, "-", "fraction of the episode left, 1 → 0", (), 0.0, 1.0),
         Field(
             "anemometer",
@@ -172,6 +198,7 @@ def observation_bounds(crane: CraneParams, layout: Layout = OBSERVATION) -> tupl
         "-max_speed": -speeds,
         "joint_span": span,
         "-joint_span": -span,
+        "load_high": np.array([1e6, 100.0, 100.0, 100.0, 100.0, 10.0]),  # kg, m, m, m, m, -
     }
     low, high = np.empty(layout.size), np.empty(layout.size)
     for f in layout:
@@ -206,6 +233,7 @@ INFO_MEASUREMENTS: tuple[Field, ...] = (
     Field("effective_area", 1, "m²", "projected area the wind sees"),
     Field("target", 3, "m", "where C hangs at rest below the target pose"),
     Field("position_error", 1, "m", "distance of C from the target"),
+    Field("time_bound", 1, "s", "T*: the least time the joint limits allow to bring the load to the target"),
 )
 INFO = Layout(
     "info",
@@ -291,6 +319,21 @@ TASK_STATE = Layout(
         Field(
             "pending_failure", 1, "-", "failure code of an invalid initial state, reported by the first step"
         ),
+        # the sensors' memory (crane_env.envs.sensors; unused with perfect observation)
+        Field(
+            "rope_history", 2 * (MAX_DELAY_STEPS + 1), "rad", "true sway angles of the last periods, a ring"
+        ),
+        Field(
+            "wind_history",
+            2 * MAX_WINDOW_STEPS,
+            "m/s",
+            "true anemometer readings of the last periods, a ring",
+        ),
+        Field(
+            "command_history", 4 * (MAX_DELAY_STEPS + 1), "-", "the last clipped commands, a ring (dead time)"
+        ),
+        Field("measured_joints", 4, _JOINT_UNITS, "the last encoder readings"),
+        Field("measured_sway", 2, "rad", "the last rope-angle readings"),
         Field("wind_process", WIND_STATE_SIZE, "-", "the wind process (crane_env.physics.wind.WIND_STATE)"),
         Field("wind_now", 3, "m/s", "wind at the reference height over the current period"),
     ],
@@ -304,6 +347,7 @@ EPISODE = Layout(
         Field(
             "target_pose", 4, _JOINT_UNITS, "a joint pose whose hanging load is at the target", JOINT_NAMES
         ),
+        Field("time_bound", 1, "s", "T* of the task (crane_env.envs.time_bound)"),
         Field("wind", WIND_PARAMS_SIZE, "-", "the packed wind parameters (crane_env.physics.wind)"),
     ],
 )
@@ -324,6 +368,14 @@ CONFIG = Layout(
         Field("reference_height", 1, "m", "height of the wind's reference speed"),
         Field("shear_exponent", 1, "-", "power-law exponent of the wind profile"),
         Field("observe_wind", 1, "-", "1: the anemometer is part of the observation"),
+        Field("sensors", 1, "-", "1: observe through the realistic sensors (crane_env.envs.sensors)"),
+        Field("joint_angle_sigma", 1, "rad", "encoder noise, slew and luff"),
+        Field("joint_length_sigma", 1, "m", "encoder noise, telescope and winch"),
+        Field("rope_angle_sigma", 1, "rad", "rope-angle sensor noise"),
+        Field("rope_delay", 1, "-", "rope-angle sensor latency in periods"),
+        Field("anemometer_sigma", 1, "m/s", "anemometer noise"),
+        Field("anemometer_window", 1, "-", "anemometer moving-average window in periods"),
+        Field("dead_time", 1, "-", "actuator dead time in periods"),
         Field("obs_low", OBSERVATION.size, "-", "observation bounds (the full observation)"),
         Field("obs_high", OBSERVATION.size, "-", "observation bounds (the full observation)"),
     ],
@@ -335,6 +387,8 @@ SCRATCH = Layout(
         Field("stages", DP5_SCRATCH_ROWS * STATE_SIZE, "-", "integrator stages"),
         Field("aux", AUX_SIZE, "-", "right-hand-side outputs (crane_env.physics.dynamics.AUX)"),
         Field("qdd", 4, "-", "joint accelerations of the period"),
+        Field("applied", 4, "-", "the commands the drives follow this period (after the dead time)"),
+        Field("readings", 4, "-", "encoder readings of this measurement"),
         Field("wind", 3, "m/s", "wind at the load over the period"),
         Field("measurement", OBS_SIZE, "-", "observe() output (crane_env.physics.dynamics.MEASUREMENT)"),
     ],

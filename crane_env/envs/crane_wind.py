@@ -135,7 +135,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (34,), float32)`` (32 without the anemometer, ``observe_wind=False``); world frame,
+    ``Box(low, high, (44,), float32)`` (42 without the anemometer, ``observe_wind=False``); world frame,
     SI units, never NaN. Read entries by name: ``env.unwrapped.observation_names`` holds one name per
     entry (the ``Name`` column), and ``observation_names.index("time_left")`` finds one. The target
     pose (φ*, r*, θ*, ρ*) is the joint pose whose hanging load is at the target. Bounds: the joint
@@ -154,8 +154,10 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     | 22–24 | `body_z_x`, `body_z_y`, `body_z_z` | the box's body z axis in the world (its tilt) | - | ±1 |
     | 25–27 | `body_x_x`, `body_x_y`, `body_x_z` | the box's body x axis in the world (its heading) | - | ±1 |
     | 28–30 | `omega_x`, `omega_y`, `omega_z` | angular velocity of the box | rad/s | ±100 |
-    | 31 | `time_left` | fraction of the episode left, 1 → 0 | - | 0 … 1 |
-    | 32–33 | `anemometer_x`, `anemometer_y` | anemometer at the boom tip: horizontal wind, tip motion removed | m/s | ±100 |
+    | 31–36 | `load_mass`, `load_length`, `load_width`, `load_height`, `load_attach_height`, `load_drag_coefficient` | the load's nominal parameters (rigging plan, load cell): mass, edges a, b, c, attachment h, C_D | kg, m, m, m, m, - | 0 … load high |
+    | 37–40 | `previous_slew`, `previous_telescope`, `previous_luff`, `previous_winch` | the last clipped action (what the action-change term compares with) | - | ±1 |
+    | 41 | `time_left` | fraction of the episode left, 1 → 0 | - | 0 … 1 |
+    | 42–43 | `anemometer_x`, `anemometer_y` | anemometer at the boom tip: horizontal wind, tip motion removed | m/s | ±100 |
 
     ## Rewards
 

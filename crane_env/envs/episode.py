@@ -19,9 +19,11 @@ from ..physics.kinematics import tip_position
 from ..physics.layout import Layout
 from ..physics.params import CraneParams, LoadParams, pack_model
 from ..physics.prng import seed_streams
-from ..physics.wind import N_STREAMS, WindParams, wind_parameters
+from ..physics.wind import WindParams, wind_parameters
 from ..scenarios import paper_cycle
-from . import contract
+from . import contract, task
+from .sensors import SensorParams, sensor_params
+from .time_bound import point_time_bound
 
 __all__ = [
     "DEFAULT_REWARD_WEIGHTS",
@@ -34,7 +36,11 @@ __all__ = [
     "paper_end_pose",
 ]
 
-SCENARIOS = ("paper", "random")
+SCENARIOS = ("paper", "pick_and_place")
+_SCENARIO_ALIASES = {"random": "pick_and_place"}  # the name before the tracks (MODEL.md §9)
+
+#: Random tasks are drawn so that each leaves time to settle and hold (MODEL.md §9): T* at most this (s).
+MAX_TIME_BOUND = 45.0
 AREA_MODES = ("variable", "fixed")
 
 #: Ranges of the load drawn when ``randomize_load=True`` (uniform; the attachment is the top face).
@@ -129,12 +135,13 @@ class EnvOptions:
     reward_weights: Mapping[str, float] | tuple[tuple[str, float], ...] | None = None  # None: the defaults
     wind: WindParams | None = None  # template: length scales, gusts' rate and shape, height profile
     substeps: int = 1  # fixed Dormand–Prince 5 steps per control period
+    sensors: SensorParams | str | None = None  # None: the true state; "realistic": MODEL.md §9's sensors
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)  # frozen: normalise in place, once
 
-        put("scenario", _choice(self.scenario, "scenario", SCENARIOS))
+        put("scenario", _choice(_SCENARIO_ALIASES.get(self.scenario, self.scenario), "scenario", SCENARIOS))
         put("wind_speed", _range(self.wind_speed, "wind_speed", 0.0, 60.0))
         if self.wind_direction is not None:
             put("wind_direction", _real(self.wind_direction, "wind_direction"))
@@ -163,6 +170,9 @@ class EnvOptions:
         put("max_sway", sway)
         put("reward_weights", _reward_weights(self.reward_weights))
         put("substeps", _integer(self.substeps, "substeps", 1))
+        put("sensors", sensor_params(self.sensors))
+        if self.sensors is not None:
+            self.sensors.steps(self.crane_params.control_period)  # type: ignore[union-attr]  # whole periods
         wind = self.wind if self.wind is not None else WindParams()
         if not isinstance(wind, WindParams):
             raise ValueError(f"wind: expected WindParams or None, got {wind!r}")
@@ -228,7 +238,7 @@ class EnvOptions:
         return dict(self.reward_weights)  # type: ignore[arg-type]
 
     @cached_property
-    def paper_fixed_part(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def paper_fixed_part(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
         """What the paper scenario's episodes share with the options' load (computed once; a
         cached_property writes the instance's __dict__, which a frozen dataclass allows)."""
         return _fixed_part(self, self.load_params)
@@ -271,6 +281,17 @@ class EnvOptions:
         put("reference_height", self.wind_template.reference_height)
         put("shear_exponent", self.wind_template.shear_exponent)
         put("observe_wind", 1.0 if self.observe_wind else 0.0)
+        sensors = self.sensors
+        if isinstance(sensors, SensorParams):
+            delay, window, dead = sensors.steps(crane.control_period)
+            put("sensors", 1.0)
+            put("joint_angle_sigma", sensors.joint_angle_sigma)
+            put("joint_length_sigma", sensors.joint_length_sigma)
+            put("rope_angle_sigma", sensors.rope_angle_sigma)
+            put("rope_delay", delay)
+            put("anemometer_sigma", sensors.anemometer_sigma)
+            put("anemometer_window", window)
+            put("dead_time", dead)
         low, high = contract.observation_bounds(crane)
         put("obs_low", low)
         put("obs_high", high)
@@ -329,6 +350,11 @@ class Episode:
     streams: np.ndarray
 
     @property
+    def time_bound(self) -> float:
+        """T* of this episode's task (s): :func:`~.time_bound.point_time_bound` (MODEL.md §8)."""
+        return float(self.episode[_E.offset("time_bound")])
+
+    @property
     def wind(self) -> WindParams:
         """The wind parameters of this episode (built on demand; resets do not need them)."""
         o = self.options
@@ -377,6 +403,22 @@ def check_seed(seed: Any, name: str = "seed") -> int | None:
     return int(seed)
 
 
+def _pick_and_place(
+    rng: np.random.Generator, crane: CraneParams, load: LoadParams
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(start pose, target pose, target point, T*) of a random task: both poses hang the load clear of
+    the ground, and the target is redrawn until T* <= MAX_TIME_BOUND (a long telescope or winch move
+    can need more than 45 s; the slew alone never does)."""
+    start = _random_pose(rng, crane, load)
+    for _ in range(1000):
+        target_pose = _random_pose(rng, crane, load)
+        target = _hanging_com(target_pose, crane, load)
+        bound = point_time_bound(start, target, crane, load).time
+        if bound <= MAX_TIME_BOUND:
+            return start, target_pose, target, bound
+    raise RuntimeError(f"could not draw a target within T* <= {MAX_TIME_BOUND} s; check the crane's limits")
+
+
 def _check_paper_clearance(crane: CraneParams, load: LoadParams) -> None:
     """A load that cannot hang clear of the ground at the paper's start and end poses would fail
     every reset: refuse it up front, naming the field."""
@@ -420,26 +462,30 @@ _S = contract.TASK_STATE
 _Y_QUAT_W = _S.offset("load") + STATE.offset("quaternion")
 
 
-def _episode_array(model: np.ndarray, target: np.ndarray, target_pose: np.ndarray) -> np.ndarray:
+def _episode_array(
+    model: np.ndarray, target: np.ndarray, target_pose: np.ndarray, time_bound: float
+) -> np.ndarray:
     """The kernel's episode array without its wind block (layout :data:`~.contract.EPISODE`)."""
     episode = _E.zeros()
     episode[_E.slice("model")] = model
     episode[_E.slice("target")] = target
     episode[_E.slice("target_pose")] = target_pose
+    episode[_E.offset("time_bound")] = time_bound
     return episode
 
 
 def _fixed_part(
     options: EnvOptions, load: LoadParams
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(start pose, target pose, target, kernel episode array) of the paper scenario: the same every
-    episode unless the load is drawn, so the environments compute it once per options."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(start pose, target pose, target, kernel episode array, T*) of the paper scenario: the same
+    every episode unless the load is drawn, so the environments compute it once per options."""
     crane = options.crane_params
     start = np.asarray(crane.start_pose, dtype=float)
     target_pose = np.array(paper_end_pose(crane), dtype=float)
     target = _hanging_com(target_pose, crane, load)
+    bound = point_time_bound(start, target, crane, load).time
     model = pack_model(load, crane, relative_wind=options.relative_wind)
-    return start, target_pose, target, _episode_array(model, target, target_pose)
+    return start, target_pose, target, _episode_array(model, target, target_pose, bound), bound
 
 
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
@@ -458,15 +504,13 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
             fixed_part = _fixed_part(options, load)
         else:  # a reset's hot path: everything but the wind is the same every episode
             fixed_part = options.paper_fixed_part
-        start, target_pose, target, template = fixed_part
+        start, target_pose, target, template, bound = fixed_part
     else:
-        start = _random_pose(rng, crane, load)
-        target_pose = _random_pose(rng, crane, load)
-        target = _hanging_com(target_pose, crane, load)
+        start, target_pose, target, bound = _pick_and_place(rng, crane, load)
     lo, hi = options.speed_range
     speed = lo + (hi - lo) * u[5]
     direction = 2 * math.pi * u[6] if options.wind_direction is None else float(options.wind_direction)
-    streams = seed_streams(rng, N_STREAMS)
+    streams = seed_streams(rng, task.N_STREAMS)
     wind = wind_parameters(
         options.wind_template,
         crane.control_period,
@@ -485,7 +529,7 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
                 np.eye(3), math.cos(direction), math.sin(direction), 0.0, load.length, load.width, load.height
             )
         model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
-        episode = _episode_array(model, target, target_pose)
+        episode = _episode_array(model, target, target_pose, bound)
     episode[_E.slice("wind")] = wind
     state = _S.zeros()
     state[_Y_QUAT_W] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)

@@ -48,9 +48,10 @@ from ..physics.dynamics import (
 )
 from ..physics.failures import FAIL_GROUND, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY
 from ..physics.integrators import DP5_SCRATCH_ROWS, dp5_period
-from ..physics.params import M_LEN_A, M_LEN_B, M_LEN_C, MODEL_SIZE
+from ..physics.params import M_ATTACH, M_CD, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0, MODEL_SIZE
+from ..physics.prng import normal_pair
+from ..physics.wind import N_STREAMS as N_WIND_STREAMS
 from ..physics.wind import (
-    N_STREAMS,
     WIND_PARAMS_SIZE,
     WIND_STATE_SIZE,
     height_factor,
@@ -68,6 +69,13 @@ from .contract import (
     SCRATCH,
     TASK_STATE,
 )
+from .sensors import (
+    MAX_DELAY_STEPS,
+    MAX_WINDOW_STEPS,
+    hanging_com_from_readings,
+    measure_joints,
+    wrap_angle,
+)
 
 # --- state -------------------------------------------------------------------------------------
 S_Y = TASK_STATE.offset("load")
@@ -77,6 +85,11 @@ S_PREV_ACTION = TASK_STATE.offset("previous_action")
 S_STEP = TASK_STATE.offset("step")
 S_Z_LOAD = TASK_STATE.offset("load_height")
 S_PENDING = TASK_STATE.offset("pending_failure")
+S_ROPE_HIST = TASK_STATE.offset("rope_history")
+S_WIND_HIST = TASK_STATE.offset("wind_history")
+S_CMD_HIST = TASK_STATE.offset("command_history")
+S_MEAS_Q = TASK_STATE.offset("measured_joints")
+S_MEAS_SWAY = TASK_STATE.offset("measured_sway")
 S_WIND_PROC = TASK_STATE.offset("wind_process")
 S_WIND_NOW = TASK_STATE.offset("wind_now")
 STATE_LEN = TASK_STATE.size
@@ -85,6 +98,7 @@ STATE_LEN = TASK_STATE.size
 E_MODEL = EPISODE.offset("model")
 E_TARGET = EPISODE.offset("target")
 E_TARGET_POSE = EPISODE.offset("target_pose")
+E_TIME_BOUND = EPISODE.offset("time_bound")
 E_WIND = EPISODE.offset("wind")
 EPISODE_LEN = EPISODE.size
 
@@ -107,6 +121,14 @@ C_PRECISION_SCALE = CONFIG.offset("precision_scale")
 C_Z_REF = CONFIG.offset("reference_height")
 C_SHEAR = CONFIG.offset("shear_exponent")
 C_OBSERVE_WIND = CONFIG.offset("observe_wind")
+C_SENSORS = CONFIG.offset("sensors")
+C_SIG_ANGLE = CONFIG.offset("joint_angle_sigma")
+C_SIG_LENGTH = CONFIG.offset("joint_length_sigma")
+C_SIG_ROPE = CONFIG.offset("rope_angle_sigma")
+C_ROPE_DELAY = CONFIG.offset("rope_delay")
+C_SIG_ANEMO = CONFIG.offset("anemometer_sigma")
+C_ANEMO_WINDOW = CONFIG.offset("anemometer_window")
+C_DEAD_TIME = CONFIG.offset("dead_time")
 C_OBS_LOW = CONFIG.offset("obs_low")
 C_OBS_HIGH = CONFIG.offset("obs_high")
 CONFIG_LEN = CONFIG.size
@@ -129,6 +151,7 @@ I_FORCE = INFO.offset("wind_force")
 I_AREA = INFO.offset("effective_area")
 I_TARGET = INFO.offset("target")
 I_POS_ERR = INFO.offset("position_error")
+I_TIME_BOUND = INFO.offset("time_bound")
 I_MEASURED_END = INFO_MEASUREMENTS_END
 I_R_POSITION = INFO.offset("reward_position")
 I_R_SWAY = INFO.offset("reward_sway")
@@ -151,6 +174,8 @@ O_SWAY_RATE = OBSERVATION.offset("sway_rate")
 O_BODY_Z = OBSERVATION.offset("body_z")
 O_BODY_X = OBSERVATION.offset("body_x")
 O_OMEGA = OBSERVATION.offset("omega")
+O_LOAD = OBSERVATION.offset("load")
+O_PREV_ACTION = OBSERVATION.offset("previous_action")
 O_TIME_LEFT = OBSERVATION.offset("time_left")
 O_ANEMOMETER = OBSERVATION.offset("anemometer")
 OBS_DIM_NO_WIND = OBSERVATION_NO_WIND.size
@@ -158,10 +183,17 @@ OBS_DIM = OBSERVATION.size
 
 BAD_ACTION = -1  # step_one's code for a non-finite action (nothing was changed)
 
+# random streams of an episode: the wind's two, then the sensors' noise
+STREAM_SENSORS = N_WIND_STREAMS
+N_STREAMS = N_WIND_STREAMS + 1
+_ROPE_RING = MAX_DELAY_STEPS + 1
+
 # --- scratch -----------------------------------------------------------------------------------
 _K = SCRATCH.offset("stages")
 _AUX = SCRATCH.offset("aux")
 _QDD = SCRATCH.offset("qdd")
+_APPLIED = SCRATCH.offset("applied")
+_READINGS = SCRATCH.offset("readings")
 _WIND = SCRATCH.offset("wind")
 _PHYS = SCRATCH.offset("measurement")
 SCRATCH_LEN = SCRATCH.size
@@ -184,6 +216,7 @@ def _measure(
     obs: np.ndarray,
     info: np.ndarray,
     scratch: np.ndarray,
+    streams: np.ndarray,
     aux_ready: bool,
 ) -> int:
     """Fill ``obs`` and the measurement part of ``info`` for the current state; return a failure code.
@@ -226,6 +259,7 @@ def _measure(
     dy = phys[OBS_COM + 1] - episode[E_TARGET + 1]
     dz = phys[OBS_COM + 2] - episode[E_TARGET + 2]
     info[I_POS_ERR] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    info[I_TIME_BOUND] = episode[E_TIME_BOUND]
     state[S_Z_LOAD] = phys[OBS_COM + 2]
     # the anemometer reads the air at the tip now (the current period's wind)
     f_tip = height_factor(phys[OBS_TIP + 2], config[C_Z_REF], config[C_SHEAR])
@@ -256,10 +290,20 @@ def _measure(
         obs[O_BODY_Z + i] = rot[3 * i + 2]
         obs[O_BODY_X + i] = rot[3 * i]
         obs[O_OMEGA + i] = y[Y_OMEGA + i]
+    obs[O_LOAD] = model[M_MASS]
+    obs[O_LOAD + 1] = model[M_LEN_A]
+    obs[O_LOAD + 2] = model[M_LEN_B]
+    obs[O_LOAD + 3] = model[M_LEN_C]
+    obs[O_LOAD + 4] = model[M_ATTACH]
+    obs[O_LOAD + 5] = model[M_CD]
+    for i in range(4):  # the action that led here (step_one overwrites it after this step's)
+        obs[O_PREV_ACTION + i] = state[S_PREV_ACTION + i]
     obs[O_TIME_LEFT] = (max_steps - step) / max_steps
     if config[C_OBSERVE_WIND] > 0.5:
         obs[O_ANEMOMETER] = info[I_ANEMOMETER]
         obs[O_ANEMOMETER + 1] = info[I_ANEMOMETER + 1]
+    if config[C_SENSORS] > 0.5:
+        _sense(state, episode, config, streams, obs, info, scratch, step)
 
     # termination by the task
     # x · 0 is NaN exactly when x is NaN or ±inf, so one branch-free sum checks every value
@@ -287,6 +331,82 @@ def _measure(
     if lowest <= 0.0:
         return FAIL_GROUND
     return FAIL_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _sense(
+    state: np.ndarray,
+    episode: np.ndarray,
+    config: np.ndarray,
+    streams: np.ndarray,
+    obs: np.ndarray,
+    info: np.ndarray,
+    scratch: np.ndarray,
+    step: int,
+) -> None:
+    """Replace the true observation by what the realistic sensors read (:mod:`.sensors`); step 0
+    fills their memories with the present, so nothing is read from before the episode."""
+    dt = config[C_DT]
+    first = step == 0
+    # the memories: true rope angles and anemometer readings, as rings indexed by the step
+    for j in range(_ROPE_RING if first else 1):
+        s = j if first else step % _ROPE_RING
+        state[S_ROPE_HIST + 2 * s] = obs[O_SWAY]
+        state[S_ROPE_HIST + 2 * s + 1] = obs[O_SWAY + 1]
+    for j in range(MAX_WINDOW_STEPS if first else 1):
+        s = j if first else step % MAX_WINDOW_STEPS
+        state[S_WIND_HIST + 2 * s] = info[I_ANEMOMETER]
+        state[S_WIND_HIST + 2 * s + 1] = info[I_ANEMOMETER + 1]
+    # encoders, the rope-angle sensor (late by its latency), the anemometer: four normal pairs a step
+    q = state[S_Q : S_Q + 4]
+    readings = scratch[_READINGS : _READINGS + 4]
+    measure_joints(q, config[C_SIG_ANGLE], config[C_SIG_LENGTH], streams, STREAM_SENSORS, readings)
+    rope_x, rope_y = normal_pair(streams, STREAM_SENSORS)
+    wind_x, wind_y = normal_pair(streams, STREAM_SENSORS)
+    late = (step - int(config[C_ROPE_DELAY])) % _ROPE_RING
+    sway_x = state[S_ROPE_HIST + 2 * late] + config[C_SIG_ROPE] * rope_x
+    sway_y = state[S_ROPE_HIST + 2 * late + 1] + config[C_SIG_ROPE] * rope_y
+    if first:  # no earlier readings: the derived rates start at zero
+        for i in range(4):
+            state[S_MEAS_Q + i] = readings[i]
+        state[S_MEAS_SWAY] = sway_x
+        state[S_MEAS_SWAY + 1] = sway_y
+    for i in range(4):
+        obs[O_JOINTS + i] = readings[i]
+        obs[O_JOINT_VEL + i] = (readings[i] - state[S_MEAS_Q + i]) / dt
+        obs[O_JOINT_ERR + i] = readings[i] - episode[E_TARGET_POSE + i]
+        state[S_MEAS_Q + i] = readings[i]
+    obs[O_JOINTS] = wrap_angle(readings[0])
+    obs[O_JOINT_ERR] = wrap_angle(readings[0] - episode[E_TARGET_POSE])
+    obs[O_SWAY] = sway_x
+    obs[O_SWAY + 1] = sway_y
+    obs[O_SWAY_RATE] = (sway_x - state[S_MEAS_SWAY]) / dt
+    obs[O_SWAY_RATE + 1] = (sway_y - state[S_MEAS_SWAY + 1]) / dt
+    state[S_MEAS_SWAY] = sway_x
+    state[S_MEAS_SWAY + 1] = sway_y
+    # C where the readings place it (the load upright below the attachment)
+    model = episode[E_MODEL : E_MODEL + MODEL_SIZE]
+    cx, cy, cz = hanging_com_from_readings(
+        readings, sway_x, sway_y, model[M_ATTACH], model[M_R0], model[M_H0]
+    )
+    obs[O_POS_ERR] = cx - episode[E_TARGET]
+    obs[O_POS_ERR + 1] = cy - episode[E_TARGET + 1]
+    obs[O_POS_ERR + 2] = cz - episode[E_TARGET + 2]
+    for i in range(3):  # what a crane cannot measure
+        obs[O_VEL + i] = 0.0
+        obs[O_BODY_Z + i] = 0.0
+        obs[O_BODY_X + i] = 0.0
+        obs[O_OMEGA + i] = 0.0
+    if config[C_OBSERVE_WIND] > 0.5:
+        window = int(config[C_ANEMO_WINDOW])
+        ax = 0.0
+        ay = 0.0
+        for j in range(window):
+            s = (step - j) % MAX_WINDOW_STEPS
+            ax += state[S_WIND_HIST + 2 * s]
+            ay += state[S_WIND_HIST + 2 * s + 1]
+        obs[O_ANEMOMETER] = ax / window + config[C_SIG_ANEMO] * wind_x
+        obs[O_ANEMOMETER + 1] = ay / window + config[C_SIG_ANEMO] * wind_y
 
 
 @njit(cache=True, error_model="numpy")
@@ -322,7 +442,9 @@ def reset_one(
     for i in range(3):
         state[S_WIND_NOW + i] = w[i]
         wind_load[i] = w[i] * f
-    code = _measure(state, episode, config, qdd, wind_load, obs, info, scratch, False)
+    for i in range(4 * _ROPE_RING):  # no commands before the first: the dead time starts at rest
+        state[S_CMD_HIST + i] = 0.0
+    code = _measure(state, episode, config, qdd, wind_load, obs, info, scratch, streams, False)
     for i in range(I_R_POSITION, I_REWARD + 1):
         info[i] = 0.0
     info[I_FAILURE] = code
@@ -389,19 +511,29 @@ def step_one(
     qdd = scratch[_QDD : _QDD + 4]
     wind_load = scratch[_WIND : _WIND + 3]
     dt = config[C_DT]
+    step = int(state[S_STEP])
+    applied = scratch[_APPLIED : _APPLIED + 4]
+    dead = int(config[C_DEAD_TIME])
+    if dead > 0:  # the drives follow the command given `dead` periods ago (sensors track)
+        now, then = step % _ROPE_RING, (step - dead) % _ROPE_RING
+        for i in range(4):
+            state[S_CMD_HIST + 4 * now + i] = min(1.0, max(-1.0, action[i]))
+            applied[i] = state[S_CMD_HIST + 4 * then + i]
+    else:
+        for i in range(4):
+            applied[i] = action[i]
 
     for i in range(4):  # scalars: no arrays cross the call in the hot path
         qdd[i] = plan_joint(
             q[i],
             qd[i],
-            action[i],
+            applied[i],
             config[C_MAX_SPEED + i],
             config[C_MAX_ACC + i],
             config[C_LIM_LO + i],
             config[C_LIM_HI + i],
             dt,
         )
-    step = int(state[S_STEP])
     f = height_factor(state[S_Z_LOAD], config[C_Z_REF], config[C_SHEAR])
     for i in range(3):
         wind_load[i] = state[S_WIND_NOW + i] * f
@@ -429,7 +561,16 @@ def step_one(
         state[S_WIND_NOW + i] = w[i]
     # after a failure the integrator may have stopped before its last stage
     measured = _measure(
-        state, episode, config, qdd, wind_load, obs, info, scratch, code == FAIL_NONE or code == FAIL_SLACK
+        state,
+        episode,
+        config,
+        qdd,
+        wind_load,
+        obs,
+        info,
+        scratch,
+        streams,
+        code == FAIL_NONE or code == FAIL_SLACK,
     )
     if code == FAIL_NONE:
         code = measured
@@ -448,6 +589,7 @@ def step_one(
         d = a - state[S_PREV_ACTION + i]
         change += d * d
         state[S_PREV_ACTION + i] = a
+        obs[O_PREV_ACTION + i] = a
     r_pos = -config[C_W_POSITION] * info[I_POS_ERR]
     r_sway = -config[C_W_SWAY] * info[I_SWAY] * info[I_SWAY]
     r_rate = -config[C_W_SWAY_RATE] * swing_rate * swing_rate
