@@ -2,11 +2,36 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Agent", "check_action"]
+from crane_env import LoadParams
+from crane_env.envs.contract import OBSERVATION
+
+__all__ = ["Agent", "check_action", "observed_load", "observed_rope_length"]
+
+_LOAD = OBSERVATION.slice("load")
+_ROPE = OBSERVATION.index("winch")
+
+
+@functools.lru_cache(maxsize=256)
+def _load_params(values: tuple[float, ...]) -> LoadParams:
+    mass, length, width, height, attach, cd = values
+    return LoadParams(
+        mass=mass, length=length, width=width, height=height, attach_height=attach, drag_coefficient=cd
+    )
+
+
+def observed_load(obs: np.ndarray) -> LoadParams:
+    """The load's nominal parameters as the observation states them (entries ``load_*``)."""
+    return _load_params(tuple(float(x) for x in np.asarray(obs, dtype=np.float64)[_LOAD]))
+
+
+def observed_rope_length(obs: np.ndarray) -> float:
+    """The rope length ρ (m) as the observation states it (entry ``winch``)."""
+    return float(obs[_ROPE])
 
 
 @runtime_checkable
@@ -14,8 +39,10 @@ class Agent(Protocol):
     """A controller for CraneWind-v0.
 
     ``act`` is deterministic and returns the four normalised velocity commands (slew, telescope,
-    luff, winch) as a float32 array of shape (4,) in [−1, 1]. ``info`` is the environment's info
-    dict of the previous step (or of ``reset``); open-loop agents may ignore both arguments.
+    luff, winch) as a float32 array of shape (4,) in [−1, 1]. A controller acts on the observation
+    alone, read by name (:data:`crane_env.envs.contract.OBSERVATION`); ``info`` (the environment's
+    info of the previous step or of ``reset``) holds the true state and is for metrics and logging
+    only: on the noisy track a controller that read it would see straight through the sensors.
     """
 
     name: str

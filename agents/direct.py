@@ -20,7 +20,7 @@ import numpy as np
 from crane_env import CraneParams, LoadParams
 from crane_env.envs.contract import OBSERVATION
 
-from .base import check_action
+from .base import check_action, observed_load, observed_rope_length
 from .shaping import OnlineShaper, pendulum_period
 
 __all__ = ["OBS_JOINTS", "OBS_JOINT_ERROR", "DirectShapedAgent"]
@@ -28,7 +28,6 @@ __all__ = ["OBS_JOINTS", "OBS_JOINT_ERROR", "DirectShapedAgent"]
 # by name, from the observation's table: φ (wrapped), r, θ, ρ, and the joint pose minus the target pose
 OBS_JOINTS = OBSERVATION.slice("joints")
 OBS_JOINT_ERROR = OBSERVATION.slice("joint_errors")
-_ROPE = OBSERVATION.index("winch")
 _TRIM_TIME = 2.0  # s: time constant of the final joint trim (slow, so it excites little sway)
 
 
@@ -78,7 +77,8 @@ class DirectShapedAgent:
         k = self._step
         self._step += 1
         command = self._schedule[k] if k < len(self._schedule) else np.zeros(4)
-        period = pendulum_period(float(obs[_ROPE]), self.load, self.crane.gravity)
+        self.load = observed_load(obs)
+        period = pendulum_period(observed_rope_length(obs), self.load, self.crane.gravity)
         shaped = self.shaper.step(command, period)
         delays, _ = self.shaper.delays_and_amplitudes(period)
         if k >= len(self._schedule) + int(delays.max()):

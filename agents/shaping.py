@@ -20,7 +20,7 @@ import numpy as np
 
 from crane_env import CraneParams, LoadParams
 
-from .base import check_action
+from .base import check_action, observed_load, observed_rope_length
 from .replay import ReplayAgent
 
 __all__ = [
@@ -223,9 +223,8 @@ class ShapedReplayAgent:
     """The paper's cycle (:class:`~agents.replay.ReplayAgent`'s commands), ZV- or ZVD-shaped online.
 
     Every joint's velocity command goes through one causal :class:`OnlineShaper`, retuned each step to
-    the sway period (:func:`pendulum_period`, :data:`SHAPER_PLANE`, undamped) at the current rope length
-    ρ = ``info["joints"][3]`` — so the shaper follows the winch as it pays out (before any info, e.g.
-    at the first step of an episode without one, the crane's start rope length is used). Shaping the
+    the sway period (:func:`pendulum_period`, :data:`SHAPER_PLANE`, undamped) of the observed load
+    (``load_*``) at the observed rope length (``winch``), so the shaper follows the winch as it pays out. Shaping the
     *velocity* command of a rate-limited drive is standard practice for cranes: each step of the shaped
     command becomes a short acceleration pulse of the drive (a step of size a ramps in a·0.5 s), and
     since the steps are T_d/2 ≈ 2.5 s apart the pulses never overlap and the suspension acceleration is
@@ -274,7 +273,7 @@ class ShapedReplayAgent:
         return pendulum_period(rope_length, self.load, self.crane.gravity, SHAPER_PLANE)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        joints = info.get("joints") if info else None
-        rope = float(joints[3]) if joints is not None else self.crane.start_pose[3]
+        """Reads the observation's ``winch`` (ρ) and ``load_*`` entries; ``info`` is not used."""
+        self.load = observed_load(obs)
         unshaped = self._source.act(obs, info)
-        return check_action(self._shaper.step(unshaped, self.period(rope)))
+        return check_action(self._shaper.step(unshaped, self.period(observed_rope_length(obs))))

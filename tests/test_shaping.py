@@ -18,6 +18,7 @@ from agents.shaping import (
     zvd_impulses,
 )
 from crane_env import CraneParams, LoadParams
+from crane_env.envs.contract import OBSERVATION
 from crane_env.physics.integrators import plan_joint_trajectory
 
 CRANE = CraneParams()
@@ -227,9 +228,26 @@ def test_agent_rejects_a_bad_kind_and_is_named_by_it() -> None:
     assert ShapedReplayAgent("zv").name == "zv" and ShapedReplayAgent("zvd").name == "zvd"
 
 
+def _observation(rope: float, load: LoadParams | None = None) -> np.ndarray:
+    """An observation that states only the rope length and the load (what the shapers read)."""
+    load = load or LoadParams()
+    obs = np.zeros(OBSERVATION.size, np.float32)
+    obs[OBSERVATION.index("winch")] = rope
+    obs[OBSERVATION.slice("load")] = [
+        load.mass,
+        load.length,
+        load.width,
+        load.height,
+        load.attach_height,
+        load.drag_coefficient,
+    ]
+    return obs
+
+
 def test_agent_shapes_the_replay_for_the_current_rope_length() -> None:
-    """With ρ held fixed in ``info`` the agent's commands are the replay's convolved with the shaper
-    for that ρ; they run on past the 90 s schedule by the shaper's length, then stay zero."""
+    """With ρ held fixed in the observation the agent's commands are the replay's convolved with the
+    shaper for that ρ; they run on past the 90 s schedule by the shaper's length, then stay zero. The
+    true state in info is not read: a misleading info changes nothing."""
     replay = ReplayAgent().commands.astype(np.float64)
     n = len(replay) + 120
     padded = np.vstack([replay, np.zeros((120, 4))])
@@ -237,8 +255,8 @@ def test_agent_shapes_the_replay_for_the_current_rope_length() -> None:
         agent = ShapedReplayAgent(kind)
         for rope in (5.0, 12.0):
             agent.reset()
-            info = {"joints": np.array([0.0, 10.0, 1.0, rope])}
-            acts = np.array([agent.act(np.zeros(34, np.float32), info) for _ in range(n)])
+            lie = {"joints": np.array([0.0, 10.0, 1.0, 3.0 * rope])}
+            acts = np.array([agent.act(_observation(rope), lie) for _ in range(n)])
             assert acts.dtype == np.float32 and acts.shape == (n, 4)
             assert np.all(np.abs(acts) <= 1.0)
             delays, amps = agent._shaper.delays_and_amplitudes(agent.period(rope))
@@ -246,12 +264,10 @@ def test_agent_shapes_the_replay_for_the_current_rope_length() -> None:
             kernel[delays] = amps
             expected = np.column_stack([np.convolve(padded[:, j], kernel)[:n] for j in range(4)])
             np.testing.assert_allclose(acts, expected, atol=1e-7)  # float32 rounding
-    # without any info the crane's start rope length tunes it
+    # the observed load tunes it: a heavier box with a longer attachment has another period
     agent = ShapedReplayAgent("zv")
-    first = [agent.act(np.zeros(34, np.float32), {}) for _ in range(300)]
-    agent.reset()
-    start = {"joints": np.array([0.0, 10.0, 1.0, CRANE.start_pose[3]])}
-    np.testing.assert_array_equal(first, [agent.act(np.zeros(34, np.float32), start) for _ in range(300)])
+    agent.act(_observation(5.0, LoadParams(height=1.0, attach_height=0.5)), {})
+    assert agent.period(5.0) != ShapedReplayAgent("zv").period(5.0)
 
 
 def _episode(agent) -> tuple[list[dict], np.ndarray]:
