@@ -18,6 +18,14 @@ shipped file (``ppo_residual.yml``, also spelled ``agents/hyperparams/ppo_residu
 A run folder holds: best_model.zip + best_model_vecnormalize.pkl (chosen by evaluation),
 final_model.zip + vecnormalize.pkl, checkpoints/, evaluations.npz, tb/ (TensorBoard), run.json.
 
+Every file of a run is written all or nothing (a temporary file renamed over the old one), so a crash or
+Ctrl-C mid-save leaves the previous file, never a truncated one. ``--resume`` continues from the newest
+checkpoint whose model, VecNormalize statistics and (SAC) replay buffer all load, saying which newer ones
+it skipped and why, and it keeps the evaluation history and the best mean reward, so ``evaluations.npz``
+grows and ``best_model.zip`` is replaced only by a better model. Usage errors (a missing or malformed
+config, an unknown hyperparameter, an --out that cannot be written) stop before any work, with one line
+and exit status 2.
+
 Steps are environment steps of one sub-environment (0.1 s of simulated time each); every count
 below (``--timesteps``, ``--eval-freq``, ``--checkpoint-freq``) is summed over the sub-environments.
 """
@@ -25,11 +33,14 @@ below (``--timesteps``, ``--eval-freq``, ``--checkpoint-freq``) is summed over t
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
+import os
 import shlex
 import sys
 import time
-from collections.abc import Sequence
+import zipfile
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -42,17 +53,26 @@ ENV_ID = "CraneWind-v0"
 SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs", "residual")
 #: Seed offset of the evaluation environments, so they never draw the training episodes' wind.
 EVAL_SEED_OFFSET = 10_000
+#: Seeds must be below this (numpy's limit 2**32, less the offsets of the sub-environments).
+MAX_SEED = 2**31
+#: What a partly written file is called while it is written (see :func:`atomic_save`).
+TMP_SUFFIX = ".tmp"
 
 __all__ = [
     "HYPERPARAMS",
     "apply_override",
+    "atomic_save",
     "build_parser",
+    "check_hyperparams",
+    "checkpoints",
     "latest_checkpoint",
     "load_hyperparams",
     "main",
     "make_vec_env",
+    "read_yaml",
     "resolve_config",
     "resolve_schedules",
+    "save_checkpoint",
 ]
 
 
@@ -77,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
     p.add_argument(
         "--override",
-        type=json.loads,
+        type=_json_object,
         default=None,
         metavar="JSON",
         help='update the YAML block, e.g. \'{"learning_rate": 1e-4, "env_kwargs": {"wind_speed": [0, 10]}}\' '
@@ -96,6 +116,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _json_object(text: str) -> dict[str, Any]:
+    """``--override``'s value: a JSON object (argparse reports the error as a usage error)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"not valid JSON ({err}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object {{...}}, got {text!r}")
+    return value
+
+
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     """The options of ``argv`` (``sys.argv[1:]`` if None); exits with status 2 on a bad one."""
     p = build_parser()
@@ -103,7 +134,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
         value = getattr(args, name)
         if value is not None and value < 1:
-            p.error(f"--{name.replace('_', '-')} must be >= 1")
+            p.error(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+    if not 0 <= args.seed < MAX_SEED:
+        p.error(f"--seed must be >= 0 and < 2**31, got {args.seed}")
     return args
 
 
@@ -123,13 +156,48 @@ def resolve_config(path: str | Path) -> Path:
     return path
 
 
+def read_yaml(path: Path) -> Any:
+    """The plain data of a YAML file (no code is evaluated). A file that cannot be read or parsed raises
+    ValueError with one line naming the file and, for bad YAML, the line and the problem."""
+    try:
+        with open(path) as f:
+            return yaml.safe_load(f)
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read it: {err.strerror or err}") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ValueError(f"{path}: malformed YAML{where}: {problem}") from None
+
+
 def load_hyperparams(path: Path) -> dict[str, Any]:
     """The CraneWind-v0 block of an rl-zoo3-style YAML file (plain data: no code is evaluated)."""
-    with open(path) as f:
-        blocks = yaml.safe_load(f)
+    blocks = read_yaml(path)
     if not isinstance(blocks, dict) or ENV_ID not in blocks:
         raise ValueError(f"config: {path} has no {ENV_ID!r} block")
+    if not isinstance(blocks[ENV_ID], dict):
+        raise ValueError(f"config: {path}: the {ENV_ID!r} block is not a mapping")
     return dict(blocks[ENV_ID])
+
+
+def check_hyperparams(
+    hp: dict[str, Any], algo_cls: type, override: dict[str, Any] | None, config: Path
+) -> None:
+    """ValueError naming the key (and where it came from: ``--override`` or the config file) for a key
+    that is neither one of :data:`SCRIPT_KEYS` nor a keyword of the algorithm's constructor."""
+    known = set(inspect.signature(algo_cls).parameters) - {"policy", "env"}
+    known |= set(SCRIPT_KEYS)
+    for key in hp:
+        if key not in known:
+            source = "--override" if override and key in override else f"config {config}"
+            raise ValueError(
+                f"{source}: {key!r} is not a hyperparameter of {algo_cls.__name__} nor a key of this script "
+                f"({', '.join(SCRIPT_KEYS)})"
+            )
+    for key in ("env_kwargs", "eval_env_kwargs", "normalize"):
+        if hp.get(key) is not None and not isinstance(hp[key], dict):
+            raise ValueError(f"{key}: expected a mapping, got {hp[key]!r}")
 
 
 def apply_override(hp: dict[str, Any], override: dict[str, Any] | None) -> dict[str, Any]:
@@ -184,82 +252,251 @@ def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], residual: d
     return VecMonitor(venv)
 
 
+def atomic_save(path: Path, save: Callable[[str], object]) -> None:
+    """Write ``path`` all or nothing: ``save(tmp)`` writes a temporary file beside it (``<name>.tmp``),
+    which is flushed to disk and renamed over ``path`` (os.replace: atomic on POSIX). A crash, SIGKILL or
+    Ctrl-C mid-save leaves the previous ``path`` (or none) and at most a stray ``.tmp``, never a
+    truncated ``path``."""
+    path = Path(path)
+    tmp = path.with_name(path.name + TMP_SUFFIX)
+    try:
+        save(str(tmp))
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    try:  # make the rename itself durable
+        fd = os.open(path.parent, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _write_text(path: Path, text: str) -> None:
+    atomic_save(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def _pickle_to(obj: object) -> Callable[[str], None]:
+    """A ``save`` for :func:`atomic_save` that pickles ``obj`` (what VecNormalize.save does)."""
+    import pickle
+
+    def save(tmp: str) -> None:
+        with open(tmp, "wb") as f:
+            pickle.dump(obj, f)
+
+    return save
+
+
+def save_checkpoint(model: Any, folder: Path) -> Path:
+    """Save the checkpoint of ``model`` at its step count into ``folder``, each file atomically: the
+    replay buffer (SAC) and the VecNormalize statistics first, the model zip last, so a model zip stands
+    for a complete checkpoint. Returns the model zip's path."""
+    steps = model.num_timesteps
+    if getattr(model, "replay_buffer", None) is not None:
+        atomic_save(folder / f"rl_model_replay_buffer_{steps}_steps.pkl", model.save_replay_buffer)
+    vecnorm = model.get_vec_normalize_env()
+    if vecnorm is not None:
+        atomic_save(folder / f"rl_model_vecnormalize_{steps}_steps.pkl", _pickle_to(vecnorm))
+    path = folder / f"rl_model_{steps}_steps.zip"
+    atomic_save(path, model.save)
+    return path
+
+
+def checkpoints(folder: Path) -> list[tuple[Path, Path | None, Path | None]]:
+    """(model, vecnormalize, replay buffer) of every checkpoint in ``folder``, newest first; a file that
+    does not exist is None."""
+    found = []
+    for model in folder.glob("rl_model_*_steps.zip"):
+        try:
+            steps = int(model.stem.split("_")[-2])
+        except ValueError:
+            continue
+        stats = folder / f"rl_model_vecnormalize_{steps}_steps.pkl"
+        buffer = folder / f"rl_model_replay_buffer_{steps}_steps.pkl"
+        found.append((steps, model, stats if stats.exists() else None, buffer if buffer.exists() else None))
+    return [(m, st, b) for _, m, st, b in sorted(found, key=lambda c: c[0], reverse=True)]
+
+
 def latest_checkpoint(folder: Path) -> tuple[Path, Path | None, Path | None] | None:
-    """(model, vecnormalize, replay buffer) of the newest checkpoint in ``folder``, or None."""
-    models = sorted(folder.glob("rl_model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[-2]))
-    if not models:
+    """(model, vecnormalize, replay buffer) of the newest checkpoint in ``folder``, or None (whether it
+    loads or not: ``--resume`` falls back to older ones, see :func:`checkpoints`)."""
+    found = checkpoints(folder)
+    return found[0] if found else None
+
+
+def _load_checkpoint(
+    ckpt: tuple[Path, Path | None, Path | None],
+    algo_cls: Any,
+    env: Any,
+    norm: bool,
+    tb: Path,
+) -> tuple[Any, Any]:
+    """(model, training env) of one checkpoint: its VecNormalize statistics on ``env`` when the run
+    normalises, its model, and (SAC) its replay buffer. ValueError saying which file does not load."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    model_path, stats, buffer = ckpt
+    steps = model_path.stem.split("_")[-2]
+    if norm:
+        if stats is None:
+            raise ValueError(f"its VecNormalize file rl_model_vecnormalize_{steps}_steps.pkl is missing")
+        try:
+            env = VecNormalize.load(str(stats), env)
+        except Exception as err:
+            raise ValueError(f"{stats.name} does not load ({type(err).__name__}: {err})") from err
+    try:
+        model = algo_cls.load(model_path, env=env, device="cpu", tensorboard_log=str(tb))
+    except Exception as err:
+        raise ValueError(f"{model_path.name} does not load ({type(err).__name__}: {err})") from err
+    if isinstance(model, SAC):
+        if buffer is None:
+            raise ValueError(f"its replay buffer rl_model_replay_buffer_{steps}_steps.pkl is missing")
+        try:
+            model.load_replay_buffer(buffer)
+        except Exception as err:
+            raise ValueError(f"{buffer.name} does not load ({type(err).__name__}: {err})") from err
+    return model, env
+
+
+def _previous_evaluations(path: Path) -> dict[str, Any] | None:
+    """The arrays of an earlier ``evaluations.npz`` (timesteps, results, ep_lengths, maybe successes), or
+    None if there is none or it does not load (said on stderr)."""
+    import numpy as np
+
+    if not path.exists():
         return None
-    steps = models[-1].stem.split("_")[-2]
-    stats = folder / f"rl_model_vecnormalize_{steps}_steps.pkl"
-    buffer = folder / f"rl_model_replay_buffer_{steps}_steps.pkl"
-    return models[-1], stats if stats.exists() else None, buffer if buffer.exists() else None
+    try:
+        with np.load(path) as data:
+            history = {k: data[k] for k in data.files}
+        if not {"timesteps", "results", "ep_lengths"} <= set(history):
+            raise ValueError("it lacks timesteps, results or ep_lengths")
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        print(
+            f"train.py: {path} does not load ({err}); the evaluation history starts afresh", file=sys.stderr
+        )
+        return None
+    return history
+
+
+def _check_out(out: Path) -> None:
+    """ValueError unless the run folder ``out`` is (or can be made) a folder this process can write."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} exists and is not a folder")
+    try:
+        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}{TMP_SUFFIX}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"--out: cannot write to {out}: {err.strerror or err}") from None
 
 
 # --- the run ------------------------------------------------------------------------------------------
 def main(argv: Sequence[str] | None = None) -> int:
     """Train, save and (with ``--benchmark-episodes``) benchmark one run; ``argv`` defaults to
-    ``sys.argv[1:]``. Returns the exit status: 0 when done, 130 when interrupted (Ctrl-C) after saving
-    a checkpoint that ``--resume`` continues from."""
+    ``sys.argv[1:]``. Returns the exit status: 0 when done, 1 when ``--resume`` finds checkpoints of which
+    none loads, 130 when interrupted (Ctrl-C) after saving a checkpoint that ``--resume`` continues from.
+    Usage errors exit 2 (argparse) before any work starts."""
     default_run = argv is None and len(sys.argv) == 1
+    parser = build_parser()
     args = parse_args(argv)
     if default_run:  # the README's main job: a short residual PPO run, then the benchmark table
         args.timesteps, args.benchmark_episodes = 300_000, 5
         args.config, args.out = Path("ppo_residual.yml"), Path("runs") / "ppo_residual_quick"
 
+    import numpy as np
     import torch
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import (
-        BaseCallback,
-        CallbackList,
-        CheckpointCallback,
-        EvalCallback,
-    )
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    # --- hyperparameters -------------------------------------------------------------------------
-    config_path = resolve_config(args.config or f"{args.algo}.yml")
-    if not config_path.exists():
-        build_parser().error(f"--config: {config_path} does not exist (nor in {HYPERPARAMS})")
-    hp = apply_override(load_hyperparams(config_path), args.override)
-    n_envs = args.n_envs or int(hp.get("n_envs", 8))
-    total = args.timesteps or int(hp.get("n_timesteps", 100_000))
-    algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})
+    algo_cls: type[PPO | SAC] = PPO if args.algo == "ppo" else SAC
     out = args.out or Path("runs") / f"{args.algo}_seed{args.seed}"
     ckpt_dir = out / "checkpoints"
-    ckpt_dir.mkdir(parents=True, exist_ok=True)
+
+    # --- hyperparameters and the run folder: every usage error before any work ----------------------
+    config_path = resolve_config(args.config or f"{args.algo}.yml")
+    if not config_path.exists():
+        parser.error(f"--config: {config_path} does not exist (nor in {HYPERPARAMS})")
+    try:
+        hp = apply_override(load_hyperparams(config_path), args.override)
+        check_hyperparams(hp, algo_cls, args.override, config_path)
+        n_envs = args.n_envs or int(hp.get("n_envs", 8))
+        total = args.timesteps or int(hp.get("n_timesteps", 100_000))
+        if n_envs < 1 or total < 1:
+            raise ValueError(f"n_envs and n_timesteps must be >= 1, got {n_envs} and {total}")
+        algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})
+        _check_out(out)
+    except ValueError as err:
+        parser.error(str(err))
     set_random_seed(args.seed)
     torch.set_num_threads(1)  # the envs use the other core; small MLPs gain nothing from more
 
     # --- environments: training batch and a separate evaluation batch on the paper scenario -------
     residual = hp.get("residual")  # {reference: agent name, scale: weight of the policy's correction}
-    train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs", {})), residual)
     eval_seed = args.seed + EVAL_SEED_OFFSET
-    eval_env = make_vec_env(
-        min(args.eval_episodes, 8), eval_seed, dict(hp.get("eval_env_kwargs", {})), residual
-    )
+    try:
+        train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs") or {}), residual)
+        eval_env = make_vec_env(
+            min(args.eval_episodes, 8), eval_seed, dict(hp.get("eval_env_kwargs") or {}), residual
+        )
+    except (TypeError, ValueError) as err:  # an unknown or invalid environment option, a bad reference
+        parser.error(f"{config_path} (env_kwargs, eval_env_kwargs or residual): {err}")
     norm = hp.get("normalize") or {}
-    resume = latest_checkpoint(ckpt_dir) if args.resume else None
-    if args.resume and resume is None:
-        print(f"train.py: no checkpoint in {ckpt_dir}; starting afresh", file=sys.stderr)
     if norm:
-        if resume and resume[1]:
-            train_env = VecNormalize.load(str(resume[1]), train_env)
-        else:
-            train_env = VecNormalize(train_env, **norm)
         eval_env = VecNormalize(
             eval_env, training=False, norm_reward=False, norm_obs=norm.get("norm_obs", True)
         )
 
-    # --- model ------------------------------------------------------------------------------------
-    algo_cls: type[PPO | SAC] = PPO if args.algo == "ppo" else SAC
-    model: PPO | SAC
-    if resume:
-        model = algo_cls.load(resume[0], env=train_env, device="cpu", tensorboard_log=str(out / "tb"))
-        if resume[2] is not None and isinstance(model, SAC):
-            model.load_replay_buffer(resume[2])
-        print(f"train.py: resuming from {resume[0].name} at {model.num_timesteps} steps")
-    else:
+    # --- model: new, or the newest checkpoint that loads ---------------------------------------------
+    evaluations = out / "evaluations.npz"
+    evaluations_tmp = out / f"evaluations{TMP_SUFFIX}.npz"  # np.savez insists on the .npz suffix
+    model: PPO | SAC | None = None
+    resumed: Path | None = None
+    if args.resume:
+        for stray in sorted([*ckpt_dir.glob(f"*{TMP_SUFFIX}"), *out.glob(f"*{TMP_SUFFIX}"), evaluations_tmp]):
+            if not stray.exists():
+                continue
+            print(f"train.py: removing {stray.name}, left by an interrupted save", file=sys.stderr)
+            stray.unlink(missing_ok=True)
+        found = checkpoints(ckpt_dir)
+        if not found:
+            print(f"train.py: no checkpoint in {ckpt_dir}; starting afresh", file=sys.stderr)
+        skipped = []
+        for ckpt in found:
+            try:
+                model, train_env = _load_checkpoint(ckpt, algo_cls, train_env, bool(norm), out / "tb")
+            except ValueError as err:
+                skipped.append(ckpt[0].name)
+                print(f"train.py: skipping checkpoint {ckpt[0].name}: {err}", file=sys.stderr)
+                continue
+            resumed = ckpt[0]
+            break
+        if found and model is None:
+            print(
+                f"train.py: none of the {len(found)} checkpoints in {ckpt_dir} loads (see above); remove "
+                "them to start afresh, or run without --resume",
+                file=sys.stderr,
+            )
+            return 1
+        if model is not None and resumed is not None:
+            why = f" (skipped the newer {', '.join(skipped)}: they do not load)" if skipped else ""
+            print(f"train.py: resuming from {resumed.name} at {model.num_timesteps} steps{why}")
+    if model is None:
+        if norm:
+            train_env = VecNormalize(train_env, **norm)
         model = algo_cls(
             hp.get("policy", "MlpPolicy"),
             train_env,
@@ -271,38 +508,72 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
 
     # --- callbacks: checkpoints, evaluation (keeps the best model and its normalisation) ------------
-    class SaveNormalizationWithBest(BaseCallback):
-        """Save the training normalisation statistics beside each new best model."""
+    class Checkpoint(BaseCallback):
+        """A complete checkpoint (see :func:`save_checkpoint`) every ``save_freq`` calls."""
+
+        def __init__(self, save_freq: int) -> None:
+            super().__init__()
+            self.save_freq = save_freq
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                save_checkpoint(self.model, ckpt_dir)
+            return True
+
+    class SaveBest(BaseCallback):
+        """Save each new best model and the training normalisation statistics beside it, atomically."""
 
         def _on_step(self) -> bool:
             if isinstance(train_env, VecNormalize):
-                train_env.save(str(out / "best_model_vecnormalize.pkl"))
+                atomic_save(out / "best_model_vecnormalize.pkl", _pickle_to(train_env))
+            atomic_save(out / "best_model.zip", self.model.save)
             return True
 
     class FixedSeedEval(EvalCallback):
-        """Evaluate on the same wind draws every time, so evaluations compare policies, not weather."""
+        """Evaluate on the same wind draws every time, so evaluations compare policies, not weather;
+        ``evaluations.npz`` is written atomically too."""
 
         def _on_step(self) -> bool:
             if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
                 self.eval_env.seed(eval_seed)
-            return super()._on_step()
+            go_on = super()._on_step()
+            if evaluations_tmp.exists():
+                atomic_save(evaluations, lambda tmp: os.replace(evaluations_tmp, tmp))
+            return go_on
 
-    checkpoint = CheckpointCallback(
-        save_freq=max(1, args.checkpoint_freq // n_envs),  # callback calls: one per batch step
-        save_path=str(ckpt_dir),
-        save_replay_buffer=args.algo == "sac",
-        save_vecnormalize=bool(norm),
-    )
+    checkpoint = Checkpoint(max(1, args.checkpoint_freq // n_envs))  # callback calls: one per batch step
     evaluation = FixedSeedEval(
         eval_env,
         n_eval_episodes=args.eval_episodes,
         eval_freq=max(1, args.eval_freq // n_envs),
-        best_model_save_path=str(out),
+        best_model_save_path=None,  # SaveBest writes it, atomically
         log_path=str(out),
         deterministic=True,
         verbose=0,
-        callback_on_new_best=SaveNormalizationWithBest(),
+        callback_on_new_best=SaveBest(),
     )
+    evaluation.log_path = str(evaluations_tmp)  # renamed to evaluations.npz after each write
+    if resumed is not None:  # continue the evaluation history, and keep the best model unless beaten
+        history = _previous_evaluations(evaluations)
+        if history is not None and len(history["timesteps"]):
+            results = np.asarray(history["results"], dtype=float)
+            if results.ndim != 2 or results.shape[1] != args.eval_episodes:
+                parser.error(
+                    f"--eval-episodes {args.eval_episodes} differs from the {results.shape[-1]} episodes "
+                    f"of each evaluation in {evaluations}; resume with --eval-episodes {results.shape[-1]}"
+                )
+            keep = np.asarray(history["timesteps"]) <= model.num_timesteps  # not the skipped checkpoints'
+            evaluation.evaluations_timesteps = [int(t) for t in history["timesteps"][keep]]
+            evaluation.evaluations_results = [list(map(float, r)) for r in results[keep]]
+            evaluation.evaluations_length = [list(map(int, n)) for n in history["ep_lengths"][keep]]
+            if "successes" in history:
+                evaluation.evaluations_successes = [list(map(bool, s)) for s in history["successes"][keep]]
+            if (out / "best_model.zip").exists():  # best_model.zip holds the best of all, kept or not
+                evaluation.best_mean_reward = float(results.mean(axis=1).max())
+            print(
+                f"train.py: continuing {int(keep.sum())} earlier evaluations; best_model.zip is replaced "
+                f"only by a mean reward above {evaluation.best_mean_reward:.1f}"
+            )
     meta: dict[str, Any] = {
         "algo": args.algo,
         "seed": args.seed,
@@ -314,7 +585,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the options this run parsed, also when called as main(argv) (e.g. by a sweep's trial)
         "command": shlex.join(["train.py", *(sys.argv[1:] if argv is None else argv)]),
     }
-    (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+    _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
 
     # --- learn: Ctrl-C saves a checkpoint that --resume picks up ------------------------------------
     remaining = max(0, total - model.num_timesteps)
@@ -324,18 +595,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             remaining,
             callback=CallbackList([checkpoint, evaluation]),
             progress_bar=not args.no_progress,
-            reset_num_timesteps=resume is None,
+            reset_num_timesteps=resumed is None,
             tb_log_name=args.algo,
         )
     except KeyboardInterrupt:
-        stem = ckpt_dir / f"rl_model_{model.num_timesteps}_steps"
-        model.save(str(stem))
-        if isinstance(train_env, VecNormalize):
-            train_env.save(str(ckpt_dir / f"rl_model_vecnormalize_{model.num_timesteps}_steps.pkl"))
-        if isinstance(model, SAC):
-            model.save_replay_buffer(
-                str(ckpt_dir / f"rl_model_replay_buffer_{model.num_timesteps}_steps.pkl")
-            )
+        save_checkpoint(model, ckpt_dir)
         print(
             f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume"
         )
@@ -343,11 +607,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall = time.time() - start  # s
 
     # --- save ---------------------------------------------------------------------------------------
-    model.save(str(out / "final_model"))
+    atomic_save(out / "final_model.zip", model.save)
     if isinstance(train_env, VecNormalize):
-        train_env.save(str(out / "vecnormalize.pkl"))
+        atomic_save(out / "vecnormalize.pkl", _pickle_to(train_env))
     meta.update(wall_time_s=wall, final_timesteps=model.num_timesteps)
-    (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+    _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
     print(f"train.py: {model.num_timesteps} steps in {wall:.0f} s; saved to {out}")
 
     if args.benchmark_episodes:
