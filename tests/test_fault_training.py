@@ -1,0 +1,224 @@
+"""Faults in training runs: --resume keeps the evaluation history and the best model, survives truncated
+checkpoints (falling back to the newest one that loads) and a kill mid-save; usage errors of the command
+lines are one line and exit status 2, before any work."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ["--n-envs", "2", "--seed", "1", "--eval-episodes", "1", "--no-progress"]
+
+
+def _train(*args: str, wrapper: str | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.training ARGS`` (or the script ``wrapper`` around agents.training.main)."""
+    head = ["-c", wrapper] if wrapper else ["-m", "agents.training"]
+    return subprocess.run(
+        [sys.executable, *head, *args, *SMALL],
+        check=False,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def _truncate(path: Path) -> None:
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory) -> Path:
+    """512 PPO steps: evaluations at 256 and 512, checkpoints at 256 and 512."""
+    out = tmp_path_factory.mktemp("ppo") / "run"
+    res = _train("--timesteps", "512", "--out", str(out), "--eval-freq", "256", "--checkpoint-freq", "256")
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out
+
+
+@pytest.fixture(scope="module")
+def sac_config(tmp_path_factory) -> Path:
+    hp = yaml.safe_load((ROOT / "agents/hyperparams/sac.yml").read_text())
+    hp["CraneWind-v0"].update(learning_starts=50, buffer_size=5_000, batch_size=32)
+    path = tmp_path_factory.mktemp("cfg") / "sac.yml"
+    path.write_text(yaml.safe_dump(hp))
+    return path
+
+
+SAC_OPTS = ["--algo", "sac", "--eval-freq", "100000", "--checkpoint-freq", "100"]
+
+
+@pytest.fixture(scope="module")
+def sac_run(tmp_path_factory, sac_config: Path) -> Path:
+    """300 SAC steps, checkpoints (model, VecNormalize, replay buffer) at 100, 200 and 300."""
+    out = tmp_path_factory.mktemp("sac") / "run"
+    res = _train("--config", str(sac_config), "--timesteps", "300", "--out", str(out), *SAC_OPTS)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out
+
+
+def _copy(run: Path, tmp_path: Path) -> Path:
+    out = tmp_path / "run"
+    shutil.copytree(run, out)
+    return out
+
+
+def _resume_ppo(out: Path, steps: int) -> subprocess.CompletedProcess:
+    opts = ["--eval-freq", "256", "--checkpoint-freq", "256", "--resume"]
+    return _train("--timesteps", str(steps), "--out", str(out), *opts)
+
+
+# --- item 2: the evaluation history and the best model survive --resume ---------------------------------
+@pytest.mark.parametrize("earlier", ["unbeatable", "poor"])
+def test_resume_appends_to_the_evaluations_and_keeps_a_better_best_model(
+    ppo_run: Path, tmp_path: Path, earlier: str
+) -> None:
+    out = _copy(ppo_run, tmp_path)
+    with np.load(out / "evaluations.npz") as d:
+        before = {k: d[k] for k in d.files}
+    assert list(before["timesteps"]) == [256, 512]
+    # set the earlier scores so that the resumed evaluations surely lose (or surely win)
+    before["results"][:] = 1e6 if earlier == "unbeatable" else -1e9
+    np.savez(out / "evaluations.npz", **before)
+    best = (out / "best_model.zip").read_bytes()
+
+    res = _resume_ppo(out, 1024)
+    assert res.returncode == 0, res.stderr[-3000:]
+    with np.load(out / "evaluations.npz") as d:
+        assert list(d["timesteps"]) == [256, 512, 768, 1024]  # appended, not restarted
+        np.testing.assert_array_equal(d["results"][:2], before["results"])
+        np.testing.assert_array_equal(d["ep_lengths"][:2], before["ep_lengths"])
+        assert np.all(d["results"][2:] < 1e5)
+    if earlier == "unbeatable":
+        assert (out / "best_model.zip").read_bytes() == best  # not replaced by a worse model
+    else:
+        assert (out / "best_model.zip").read_bytes() != best  # a better mean does replace it
+
+
+# --- item 3: truncated checkpoints, a kill mid-save --------------------------------------------------
+@pytest.mark.parametrize("broken", ["rl_model_512_steps.zip", "rl_model_vecnormalize_512_steps.pkl"])
+def test_resume_falls_back_past_a_truncated_checkpoint(ppo_run: Path, tmp_path: Path, broken: str) -> None:
+    out = _copy(ppo_run, tmp_path)
+    _truncate(out / "checkpoints" / broken)
+    res = _resume_ppo(out, 768)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "resuming from rl_model_256_steps.zip at 256 steps" in res.stdout
+    assert "skipped the newer rl_model_512_steps.zip" in res.stdout
+    assert f"skipping checkpoint rl_model_512_steps.zip: {broken} does not load" in res.stderr
+    assert (out / "final_model.zip").exists()
+
+
+def test_sac_resume_falls_back_past_a_truncated_replay_buffer(
+    sac_run: Path, tmp_path: Path, sac_config: Path
+) -> None:
+    out = _copy(sac_run, tmp_path)
+    _truncate(out / "checkpoints" / "rl_model_replay_buffer_300_steps.pkl")
+    res = _train("--config", str(sac_config), "--timesteps", "400", "--out", str(out), *SAC_OPTS, "--resume")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "resuming from rl_model_200_steps.zip at 200 steps" in res.stdout
+    assert "rl_model_replay_buffer_300_steps.pkl does not load" in res.stderr
+
+
+def test_resume_refuses_when_no_checkpoint_loads(ppo_run: Path, tmp_path: Path) -> None:
+    out = _copy(ppo_run, tmp_path)
+    for zip_ in (out / "checkpoints").glob("rl_model_*_steps.zip"):
+        _truncate(zip_)
+    res = _resume_ppo(out, 768)
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert "none of the 2 checkpoints" in res.stderr
+
+
+#: agents.training.main, killed by SIGKILL halfway through writing its second replay buffer checkpoint.
+KILLED_MID_SAVE = """
+import os, pickle, signal, sys
+from stable_baselines3.common.buffers import ReplayBuffer
+from agents.training import main
+
+real_dump, calls = pickle.dump, []
+
+def dump(obj, file, *args, **kwargs):
+    if isinstance(obj, ReplayBuffer):
+        calls.append(obj)
+        if len(calls) == 2:
+            data = pickle.dumps(obj, *args, **kwargs)
+            file.write(data[: len(data) // 2])
+            file.flush()
+            os.kill(os.getpid(), signal.SIGKILL)
+    return real_dump(obj, file, *args, **kwargs)
+
+pickle.dump = dump
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_sigkill_while_saving_a_checkpoint_then_resume(tmp_path: Path, sac_config: Path) -> None:
+    out = tmp_path / "killed"
+    cfg = ["--config", str(sac_config), "--out", str(out), *SAC_OPTS]
+    res = _train("--timesteps", "1000", *cfg, wrapper=KILLED_MID_SAVE)
+    assert res.returncode == -9, res.stderr[-3000:]  # SIGKILL: no handler ran
+    res = _train("--timesteps", "300", *cfg, "--resume")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "resuming from rl_model_100_steps.zip at 100 steps" in res.stdout
+    assert not list(out.rglob("*.tmp"))  # the partial file is gone
+
+
+# --- item 8: usage errors of the command lines ----------------------------------------------------------
+def _usage_error(capsys, main, argv: list[str]) -> str:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert ": error: " in last
+    return last
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--config", "/nonexistent.yml"], "/nonexistent.yml does not exist"),
+        (["--config", "{bad}"], "malformed YAML at line"),
+        (["--seed", "-1"], "--seed must be >= 0"),
+        (["--out", "{file}"], "exists and is not a folder"),
+        (["--out", "/dev/null/x"], "--out: cannot write to /dev/null/x"),
+        (["--override", '{"foo": 1}'], "--override: 'foo' is not a hyperparameter of PPO"),
+        (["--override", "[1]"], "expected a JSON object"),
+        (["--override", '{"learning_rate": "fast"}'], "learning_rate: expected a number"),
+        (["--override", '{"env_kwargs": {"wind_sped": 3}}'], "wind_sped"),
+    ],
+)
+def test_train_usage_errors_are_one_line(capsys, tmp_path: Path, argv: list[str], expected: str) -> None:
+    from agents.training import main
+
+    bad = tmp_path / "bad.yml"
+    bad.write_text("CraneWind-v0:\n  n_envs: [2\n  policy: MlpPolicy\n")
+    existing = tmp_path / "file"
+    existing.write_text("")
+    argv = [a.replace("{bad}", str(bad)).replace("{file}", str(existing)) for a in argv]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "run")]
+    last = _usage_error(capsys, main, [*argv, "--timesteps", "10", "--no-progress"])
+    assert expected in last, last
+    assert not (tmp_path / "run" / "run.json").exists()  # nothing ran
+
+
+def test_train_usage_error_in_a_subprocess_has_no_traceback(tmp_path: Path) -> None:
+    res = subprocess.run(
+        [sys.executable, "-m", "agents.training", "--seed", "-5", "--out", str(tmp_path / "run")],
+        check=False,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.strip().splitlines()[-1].endswith("error: --seed must be >= 0 and < 2**31, got -5")
