@@ -27,12 +27,20 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a
       slow joint trim (the classical reference motion);
     * ``"ppo"``, ``"sac"``: the trained controllers shipped in ``agents/models/``;
-    * a path: a run folder of ``train.py`` or a model zip in it. Loading a model is loading code
-      (pickles): only load files you trust.
+    * a path: a run folder of ``train.py`` or a model zip in it.
+
+    Security: loading a trained model is loading code. Its zip and its VecNormalize ``.pkl`` are
+    unpickled, and a pickle can run anything; load only files you trust (the shipped models, your own
+    runs), never a model downloaded from an unknown source.
+
+    A run is refused rather than loaded wrong: every error below names the file and what is wrong.
 
     Raises:
-        ValueError: for an unknown name that is not an existing path.
-        FileNotFoundError: for a shipped model that is not there.
+        ValueError: for an unknown name that is not an existing path; for a ``run.json`` that is not
+            valid JSON or names no known algorithm; a model zip of another algorithm than ``run.json``
+            names, or one that does not load (truncated); a VecNormalize file that does not unpickle.
+        FileNotFoundError: for a shipped model that is not there; for a run whose ``run.json`` records
+            observation normalisation but whose VecNormalize file is missing.
     """
     key = str(name_or_path)
     if key == "replay":
@@ -62,13 +70,11 @@ def load_agent(name_or_path: str | Path) -> Agent:
 
 def _trained(path: Path, name: str | None) -> Agent:
     """A run of train.py: the policy alone, or reference + policy for a residual run."""
-    import json
-
-    from .sb3_agent import SB3Agent, resolve_model
+    from .sb3_agent import SB3Agent, read_run_json, resolve_model, run_json_of
 
     policy = SB3Agent(path, name=name)
-    meta = resolve_model(path)[0].parent / "run.json"
-    residual = json.loads(meta.read_text()).get("residual") if meta.exists() else None
+    meta = run_json_of(resolve_model(path)[0])
+    residual = read_run_json(meta).get("residual") if meta is not None else None
     if not residual:
         return policy
     from .residual import ResidualAgent

@@ -2,12 +2,17 @@
 
 Loading a model file is loading code (SB3 zips and VecNormalize pickles are unpickled): load only
 files you trust — the ones shipped in this repository or produced by your own ``train.py`` runs.
+
+A run that cannot act as trained is refused, with an error naming the file and what is wrong with it:
+a missing VecNormalize file when ``run.json`` records observation normalisation, a model of the other
+algorithm than ``run.json`` names, a ``run.json`` that is not JSON, a truncated zip or pickle.
 """
 
 from __future__ import annotations
 
 import json
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -15,16 +20,41 @@ import numpy as np
 
 from .base import check_action
 
-__all__ = ["SB3Agent", "resolve_model"]
+__all__ = ["SB3Agent", "read_run_json", "resolve_model", "run_json_of"]
 
 ALGOS = ("ppo", "sac")
+
+
+def read_run_json(path: Path) -> dict[str, Any]:
+    """The ``run.json`` of a train.py run as a dict; ValueError naming the file if it is not one."""
+    try:
+        meta = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(
+            f"{path}: not valid JSON (line {err.lineno}, column {err.colno}: {err.msg}); "
+            "expected the run.json train.py writes"
+        ) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: cannot read it ({err})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(meta).__name__}")
+    return meta
+
+
+def run_json_of(model: Path) -> Path | None:
+    """The ``run.json`` of a model zip: beside it, or one folder up for a checkpoint in checkpoints/."""
+    for folder in (model.parent, model.parent.parent):
+        if (folder / "run.json").exists():
+            return folder / "run.json"
+    return None
 
 
 def resolve_model(path: str | Path) -> tuple[Path, str, Path | None]:
     """The model zip, its algorithm and its VecNormalize file for a run folder or a model zip.
 
     A run folder written by ``train.py`` holds ``best_model.zip`` (chosen by evaluation; else
-    ``final_model.zip``), ``vecnormalize.pkl`` beside it and ``run.json`` naming the algorithm.
+    ``final_model.zip``), ``vecnormalize.pkl`` beside it and ``run.json`` naming the algorithm; a
+    checkpoint ``checkpoints/rl_model_<N>_steps.zip`` has ``rl_model_vecnormalize_<N>_steps.pkl``.
     """
     p = Path(path)
     if p.is_dir():
@@ -36,16 +66,62 @@ def resolve_model(path: str | Path) -> tuple[Path, str, Path | None]:
             raise FileNotFoundError(f"no best_model.zip or final_model.zip in {p}")
     if not p.exists():
         raise FileNotFoundError(f"model not found: {p}")
-    meta = p.parent / "run.json"
-    if not meta.exists() and (p.parent.parent / "run.json").exists():  # a checkpoint in checkpoints/
-        meta = p.parent.parent / "run.json"
-    algo = json.loads(meta.read_text())["algo"] if meta.exists() else None
+    meta = run_json_of(p)
+    algo = read_run_json(meta).get("algo") if meta is not None else None
     if algo not in ALGOS:
-        raise ValueError(f"algo: cannot tell the algorithm of {p} (expected run.json with one of {ALGOS})")
-    stats = p.with_name(p.stem + "_vecnormalize.pkl")
-    if not stats.exists():
-        stats = p.parent / "vecnormalize.pkl"
-    return p, algo, stats if stats.exists() else None
+        where = f"{meta} names algo {algo!r}" if meta is not None else "no run.json beside it"
+        raise ValueError(f"algo: cannot tell the algorithm of {p} ({where}; expected one of {ALGOS})")
+    for stats in _stats_candidates(p):
+        if stats.exists():
+            return p, algo, stats
+    return p, algo, None
+
+
+def _stats_candidates(model: Path) -> list[Path]:
+    """Where a model's VecNormalize file may be, in order of preference."""
+    out = [model.with_name(model.stem + "_vecnormalize.pkl")]
+    parts = model.stem.split("_")
+    if model.stem.startswith("rl_model_") and parts[-1] == "steps":  # a checkpoint
+        out.append(model.with_name(f"rl_model_vecnormalize_{parts[-2]}_steps.pkl"))
+    out.append(model.parent / "vecnormalize.pkl")
+    return out
+
+
+def _zip_algo(model: Path) -> str | None:
+    """The algorithm a SB3 model zip holds, read from its ``data`` member (None if unclear);
+    ValueError naming the file if it is not a readable SB3 zip."""
+    try:
+        with zipfile.ZipFile(model) as archive:
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, OSError, ValueError, EOFError) as err:
+        raise ValueError(
+            f"{model}: not a readable SB3 model zip (truncated, or another file?): {type(err).__name__}: {err}"
+        ) from None
+    if "buffer_size" in data or "tau" in data:
+        return "sac"
+    if "n_epochs" in data:
+        return "ppo"
+    return None
+
+
+def _observation_normalised(meta: dict[str, Any]) -> bool:
+    """Whether a run's ``run.json`` records that its policy acts on normalised observations."""
+    norm = (meta.get("hyperparams") or {}).get("normalize") or {}
+    return isinstance(norm, dict) and bool(norm) and bool(norm.get("norm_obs", True))
+
+
+def _load_stats(path: Path) -> Any:
+    """The VecNormalize object pickled in ``path``; ValueError naming the file if it is not one."""
+    try:
+        with open(path, "rb") as f:
+            vecnorm = pickle.load(f)
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, ValueError) as err:
+        raise ValueError(
+            f"{path}: not a readable VecNormalize file (truncated or corrupt?): {type(err).__name__}: {err}"
+        ) from None
+    if not all(hasattr(vecnorm, a) for a in ("obs_rms", "norm_obs", "clip_obs", "epsilon")):
+        raise ValueError(f"{path}: holds a {type(vecnorm).__name__}, not VecNormalize statistics")
+    return vecnorm
 
 
 class SB3Agent:
@@ -55,6 +131,12 @@ class SB3Agent:
         path: a run folder of ``train.py`` or a model zip (trusted files only: see the module docstring).
         name: the agent's name in tables (default: the folder's name).
         stats: the VecNormalize file to use instead of the one found beside the model.
+
+    Raises:
+        FileNotFoundError: no model, or no VecNormalize file although ``run.json`` records
+            observation normalisation (the policy would act on raw observations and perform far worse).
+        ValueError: a broken ``run.json``, a model zip of the other algorithm or not readable, a
+            VecNormalize file that does not unpickle; the message names the file.
     """
 
     def __init__(self, path: str | Path, name: str | None = None, stats: str | Path | None = None) -> None:
@@ -62,15 +144,33 @@ class SB3Agent:
 
         model_path, algo, stats_path = resolve_model(path)
         stats_path = Path(stats) if stats is not None else stats_path  # e.g. a checkpoint's own statistics
+        meta_path = run_json_of(model_path)
+        meta = read_run_json(meta_path) if meta_path is not None else {}
+        held = _zip_algo(model_path)
+        if held is not None and held != algo:
+            raise ValueError(
+                f"{model_path}: holds a {held.upper()} model, but {meta_path} says algo {algo!r}"
+            )
+        if stats_path is None and _observation_normalised(meta):
+            looked = ", ".join(p.name for p in _stats_candidates(model_path))
+            raise FileNotFoundError(
+                f"{model_path}: its VecNormalize file is missing (looked for {looked} in "
+                f"{model_path.parent}); {meta_path} records observation normalisation, and without "
+                "its statistics the policy acts on raw observations and performs far worse"
+            )
+        vecnorm = _load_stats(stats_path) if stats_path is not None else None
         self.algo = algo
         cls: type[PPO | SAC] = PPO if algo == "ppo" else SAC
-        self.model = cls.load(model_path, device="cpu")
+        try:
+            self.model = cls.load(model_path, device="cpu")
+        except Exception as err:
+            raise ValueError(
+                f"{model_path}: does not load as {algo.upper()}: {type(err).__name__}: {err}"
+            ) from err
         self.name = name or model_path.parent.name
         self._obs_rms = None
-        if stats_path is not None:
-            with open(stats_path, "rb") as f:
-                vecnorm = pickle.load(f)
-            self._obs_rms = (vecnorm.obs_rms, vecnorm.clip_obs, vecnorm.epsilon) if vecnorm.norm_obs else None
+        if vecnorm is not None and vecnorm.norm_obs:
+            self._obs_rms = (vecnorm.obs_rms, vecnorm.clip_obs, vecnorm.epsilon)
 
     def reset(self) -> None:
         """Stateless (MLP policies): nothing to forget."""

@@ -178,3 +178,61 @@ def test_residual_references_get_the_info_an_evaluation_loop_gives(monkeypatch) 
         for k, ((got, got_action), (want, want_action)) in enumerate(zip(recorder.calls, plain.calls)):
             np.testing.assert_equal(got, want, err_msg=f"env {i}, call {k}")
             np.testing.assert_array_equal(got_action, want_action)
+
+
+# --- a run that cannot act as trained is refused, naming the file -----------------------------------
+@pytest.fixture
+def shipped_copy(tmp_path):
+    """A copy of the shipped PPO run folder, to break."""
+    import shutil
+
+    if not (agents.MODELS_DIR / "ppo").exists():
+        pytest.skip("no shipped ppo model")
+    return shutil.copytree(agents.MODELS_DIR / "ppo", tmp_path / "ppo")
+
+
+def _refused(run, kind: type[Exception], *fragments: str) -> str:
+    with pytest.raises(kind) as exc:
+        agents.load_agent(run)
+    message = str(exc.value)
+    for fragment in fragments:
+        assert fragment in message, message
+    return message
+
+
+def test_a_run_without_its_vecnormalize_file_is_refused(shipped_copy) -> None:
+    (shipped_copy / "best_model_vecnormalize.pkl").unlink()
+    _refused(
+        shipped_copy,
+        FileNotFoundError,
+        str(shipped_copy / "best_model.zip"),
+        "VecNormalize file is missing",
+        "records observation normalisation",
+    )
+
+
+def test_a_ppo_zip_labelled_sac_is_refused(shipped_copy) -> None:
+    import json
+
+    meta = json.loads((shipped_copy / "run.json").read_text())
+    (shipped_copy / "run.json").write_text(json.dumps({**meta, "algo": "sac"}))
+    _refused(shipped_copy, ValueError, str(shipped_copy / "best_model.zip"), "holds a PPO model", "'sac'")
+
+
+def test_a_broken_run_json_is_refused(shipped_copy) -> None:
+    (shipped_copy / "run.json").write_text('{"algo": "ppo",')
+    _refused(shipped_copy, ValueError, str(shipped_copy / "run.json"), "not valid JSON")
+
+
+@pytest.mark.parametrize(
+    ("name", "what"),
+    [
+        ("best_model_vecnormalize.pkl", "not a readable VecNormalize file"),
+        ("best_model.zip", "not a readable SB3 model zip"),
+    ],
+)
+def test_a_cut_short_file_is_refused(shipped_copy, name: str, what: str) -> None:
+    path = shipped_copy / name
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    _refused(shipped_copy, ValueError, f"{path}: {what}")
