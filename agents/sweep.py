@@ -11,7 +11,7 @@ level and load setting. When all trials are done, the sweep writes
 * ``DIR/summary.md``: the metrics by algorithm, wind level and load, mean ± std over the seeds;
 * ``DIR/sweep.png``: each metric by algorithm and wind level, every seed a dot, the mean a bar;
 
-next to Ray Tune's own experiment folder ``DIR/<name>/`` (trial folders, logs, state). ``--resume``
+(a failed trial's row says why in its ``error`` column) next to Ray Tune's own experiment folder ``DIR/<name>/`` (trial folders, logs, state). ``--resume``
 restores that experiment and runs only the trials that have not finished. Local by default
 (``ray.init()`` on this machine); ``--address auto`` joins a running cluster, whose nodes need this
 package installed (``pip install -e ".[ray]"``) and a shared ``DIR`` (see the README).
@@ -40,17 +40,18 @@ Sweep file keys::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import io
 import json
 import math
+import os
 import statistics
 import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from . import training
 
@@ -74,7 +75,16 @@ METRIC_LABELS = {
 SEARCHES = ("grid", "random")
 DISTRIBUTIONS = ("uniform", "loguniform", "randint")
 
-__all__ = ["gather", "load_sweep", "main", "param_space", "run_trial", "trial_metrics"]
+__all__ = [
+    "error_text",
+    "gather",
+    "load_sweep",
+    "main",
+    "param_space",
+    "run_trial",
+    "train_trial",
+    "trial_metrics",
+]
 
 
 # --- the sweep file ------------------------------------------------------------------------------
@@ -83,8 +93,7 @@ def load_sweep(path: Path) -> dict[str, Any]:
     ``train.py --config`` does (:func:`agents.training.resolve_config`: a path from the working
     directory, else a file shipped in the package) and made absolute, so trials find them whatever
     their working directory."""
-    with open(path) as f:
-        spec = yaml.safe_load(f)
+    spec = training.read_yaml(path)  # ValueError naming the file and the line for malformed YAML
     if not isinstance(spec, dict):
         raise ValueError(f"sweep: {path} is not a mapping")
     unknown = set(spec) - {
@@ -103,12 +112,17 @@ def load_sweep(path: Path) -> dict[str, Any]:
     spec.setdefault("search", "grid")
     spec.setdefault("num_samples", 1)
     spec.setdefault("cpus_per_trial", 1)
-    spec.setdefault("train", {})
-    spec.setdefault("benchmark", {})
+    for key in ("train", "benchmark"):
+        if spec.get(key) is None:
+            spec[key] = {}
+        if not isinstance(spec[key], dict):
+            raise ValueError(f"{key}: expected a mapping, got {spec[key]!r}")
+    if not isinstance(spec["name"], str) or not spec["name"] or "/" in spec["name"]:
+        raise ValueError(f"name: expected a folder name, got {spec['name']!r}")
     if spec["search"] not in SEARCHES:
         raise ValueError(f"search: expected one of {SEARCHES}, got {spec['search']!r}")
-    for key in ("num_samples", "cpus_per_trial"):
-        if not (isinstance(spec[key], int) and spec[key] >= 1):
+    for key in ("num_samples", "cpus_per_trial", "max_concurrent"):
+        if key in spec and not _positive_int(spec[key]):
             raise ValueError(f"{key}: expected an integer >= 1, got {spec[key]!r}")
     params = spec.get("parameters")
     if not isinstance(params, dict) or "algo" not in params:
@@ -130,6 +144,12 @@ def load_sweep(path: Path) -> dict[str, Any]:
         raise ValueError(
             f"train: unknown keys {sorted(unknown)}; allowed are {sorted(TRAIN_OPTIONS + ('config', 'overrides'))}"
         )
+    for key in TRAIN_OPTIONS:
+        if key in train and not _positive_int(train[key]):
+            raise ValueError(f"train: {key}: expected an integer >= 1, got {train[key]!r}")
+    overrides = train.get("overrides") or {}
+    if not isinstance(overrides, dict) or not all(isinstance(v, dict) for v in overrides.values()):
+        raise ValueError(f"train: overrides: expected a mapping algo -> hyperparameters, got {overrides!r}")
     configs = train.get("config") or {}
     if not isinstance(configs, dict):
         raise ValueError("train: config: expected a mapping algo -> YAML file")
@@ -141,7 +161,15 @@ def load_sweep(path: Path) -> dict[str, Any]:
     unknown = set(bench) - {"episodes", "seed"}
     if unknown:
         raise ValueError(f"benchmark: unknown keys {sorted(unknown)}")
+    if "episodes" in bench and not _positive_int(bench["episodes"]):
+        raise ValueError(f"benchmark: episodes: expected an integer >= 1, got {bench['episodes']!r}")
+    if "seed" in bench and not (_positive_int(bench["seed"]) or bench["seed"] == 0):
+        raise ValueError(f"benchmark: seed: expected an integer >= 0, got {bench['seed']!r}")
     return spec
+
+
+def _positive_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 def param_space(spec: Mapping[str, Any]) -> dict[str, Any]:
@@ -227,6 +255,38 @@ def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None)
     }
 
 
+class _Tee(io.TextIOBase):
+    """A text stream that writes through to ``stream`` and keeps the last few lines written."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream, self.tail = stream, ""
+
+    def write(self, text: str) -> int:
+        self.stream.write(text)
+        self.tail = (self.tail + text)[-4000:]
+        return len(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+    def last_line(self) -> str:
+        lines = [line.strip() for line in self.tail.splitlines() if line.strip()]
+        return lines[-1] if lines else ""
+
+
+def train_trial(argv: Sequence[str]) -> None:
+    """Run :func:`agents.training.main` on ``argv`` in this process; RuntimeError with the reason (the
+    last line training wrote to stderr, e.g. argparse's message for a usage error) if it fails."""
+    tee = _Tee(sys.stderr)
+    try:
+        with contextlib.redirect_stderr(tee):
+            code: Any = training.main(list(argv))
+    except SystemExit as exc:  # a usage error: argparse printed the reason and exited
+        code = exc.code
+    if code not in (0, None):
+        raise RuntimeError(f"train.py exited with {code}: {tee.last_line() or 'no message'}")
+
+
 def run_trial(params: dict[str, Any]) -> None:
     """Ray Tune's function trainable: the training into the trial folder, then the benchmark; reports once."""
     from ray import tune
@@ -234,9 +294,7 @@ def run_trial(params: dict[str, Any]) -> None:
     trial_dir = Path(tune.get_context().get_trial_dir())
     run = trial_dir / "run"
     start = time.time()
-    code = training.main(train_argv(params, run))
-    if code != 0:
-        raise RuntimeError(f"agents.training exited with {code}")
+    train_trial(train_argv(params, run))
     metrics = trial_metrics(run, params, trial_dir / "benchmark")
     metrics["train_and_benchmark_s"] = time.time() - start
     tune.report(metrics)
@@ -249,8 +307,21 @@ def _param_text(value: Any) -> str:
     return str(value)
 
 
+def error_text(error: BaseException | None) -> str:
+    """One line saying why a trial failed: the trial's own exception (Ray wraps it in a RayTaskError
+    whose text is a traceback), as ``Type: message``; "" for no error."""
+    if not error:
+        return ""
+    cause = getattr(error, "cause", None)
+    exc = cause if isinstance(cause, BaseException) else error
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    message = lines[-1] if lines else ""
+    return f"{type(exc).__name__}: {message}"[:1000] if message else type(exc).__name__
+
+
 def gather(grid: Any, parameters: Sequence[str]) -> list[dict[str, Any]]:
-    """One row per trial of a Ray Tune ResultGrid: parameters, status, best checkpoint, metrics."""
+    """One row per trial of a Ray Tune ResultGrid: parameters, status, best checkpoint, metrics, and
+    for a failed trial the reason (``error``)."""
     rows = []
     for result in grid:
         config = result.config or {}
@@ -264,6 +335,7 @@ def gather(grid: Any, parameters: Sequence[str]) -> list[dict[str, Any]]:
         row["best_checkpoint"] = str(best) if best is not None and best.exists() else ""
         for m in METRICS + ("settled", "episodes", "train_and_benchmark_s"):
             row[m] = metrics.get(m, "")
+        row["error"] = error_text(result.error)
         rows.append(row)
     return sorted(rows, key=lambda r: tuple(str(r[p]) for p in parameters))
 
@@ -405,6 +477,13 @@ def main(argv: list[str] | None = None) -> int:
     experiment = out / spec["name"]
     if experiment.exists() and not args.resume:
         parser.error(f"{experiment} exists: pass --resume to continue it, or another --out")
+    try:  # the outputs must be writable before any trial runs
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        parser.error(f"--out: cannot write to {out}: {err.strerror or err}")
     ray.init(address=args.address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
     trainable = tune.with_resources(run_trial, {"cpu": spec["cpus_per_trial"]})
     if args.resume and tune.Tuner.can_restore(str(experiment)):

@@ -42,6 +42,12 @@ def _write(tmp_path: Path, spec: dict) -> Path:
         ({"benchmark": {"episodes": 1, "conditions": "steady"}}, "benchmark"),
         ({"num_samples": 0}, "num_samples"),
         ({"colour": "red"}, "colour"),
+        ({"train": 5}, "train: expected a mapping"),
+        ({"train": {"timesteps": -5}}, "timesteps: expected an integer >= 1"),
+        ({"train": {"n_envs": "two"}}, "n_envs"),
+        ({"train": {"overrides": {"sac": 3}}}, "overrides"),
+        ({"benchmark": {"episodes": 0}}, "episodes"),
+        ({"max_concurrent": -1}, "max_concurrent"),
     ],
 )
 def test_bad_sweep_files_raise_naming_the_key(tmp_path: Path, change: dict, field: str) -> None:
@@ -150,3 +156,66 @@ def test_random_search_space(tmp_path: Path) -> None:
     assert isinstance(space["learning_rate"], Float) and space["learning_rate"].lower == 1e-5
     assert isinstance(space["gamma"], Float) and space["gamma"].upper == 0.999
     assert space["_train"]["timesteps"] == 512  # the fixed part rides along
+
+
+# --- usage errors and failed trials ------------------------------------------------------------------
+def _usage_error(capsys, argv: list[str]) -> str:
+    from agents.sweep import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert ": error: " in last
+    return last
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("name: x\nparameters: {algo: [ppo]\n", "malformed YAML at line"),
+        ("parameters: {algo: [ppo]}\ntrain: 5\n", "train: expected a mapping, got 5"),
+        ("parameters: {algo: [ppo]}\ntrain: {timesteps: -5}\n", "train: timesteps: expected an integer >= 1"),
+    ],
+)
+def test_sweep_usage_errors_are_one_line(capsys, tmp_path: Path, text: str, expected: str) -> None:
+    path = tmp_path / "sweep.yml"
+    path.write_text(text)
+    last = _usage_error(capsys, ["--config", str(path), "--out", str(tmp_path / "out")])
+    assert expected in last, last
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_refuses_an_unwritable_out_before_any_trial(capsys) -> None:
+    last = _usage_error(capsys, ["--config", str(SMOKE), "--out", "/dev/null/x"])
+    assert "--out: cannot write to /dev/null/x" in last
+
+
+def test_a_trial_that_fails_says_why() -> None:
+    from agents.sweep import train_trial
+
+    with pytest.raises(RuntimeError, match=r"exited with 2: .*--seed must be >= 0"):
+        train_trial(["--seed", "-1", "--out", "/tmp/never-written", "--no-progress"])
+
+
+def test_results_csv_gives_the_reason_of_a_failed_trial(tmp_path: Path) -> None:
+    """A trial whose training refuses its options fails in Ray; results.csv says why."""
+    spec = yaml.safe_load(SMOKE.read_text())
+    spec.update(name="failing", parameters={"algo": ["ppo"], "learning_rate": ["fast"]})
+    out = tmp_path / "sweep"
+    res = subprocess.run(
+        [sys.executable, "-m", "agents.sweep", "--config", str(_write(tmp_path, spec)), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert res.returncode == 1, res.stdout[-3000:] + res.stderr[-3000:]
+    with open(out / "results.csv") as f:
+        (row,) = list(csv.DictReader(f))
+    assert row["status"] == "error"
+    assert "learning_rate: expected a number or 'lin_<number>', got 'fast'" in row["error"], row["error"]
+    assert "\n" not in row["error"]
