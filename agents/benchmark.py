@@ -1112,11 +1112,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1 or args.steady_episodes < 1:
         parser.error("--episodes and --steady-episodes must be >= 1")
+    if not 0 <= args.seed < 2**31:
+        parser.error(f"--seed must be >= 0 and < 2**31, got {args.seed}")
     try:
         conditions = resolve_conditions(args.conditions)
         agents = load_agents(args.agents)
     except ValueError as exc:
-        parser.error(str(exc))
+        parser.error(" ".join(str(exc).split()))  # one line
+    out = Path(args.out)
+    try:  # the outputs must be writable before the episodes run
+        if out.exists() and not out.is_dir():
+            raise NotADirectoryError(20, "exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        parser.error(f"--out: cannot write to {out}: {err.strerror or err}")
     bound = paper_bound()
     print(
         f"minimum-time bound (joint limits, sway ignored): {bound.time:.2f} s; per joint "

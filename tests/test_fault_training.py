@@ -222,3 +222,24 @@ def test_train_usage_error_in_a_subprocess_has_no_traceback(tmp_path: Path) -> N
     )
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.strip().splitlines()[-1].endswith("error: --seed must be >= 0 and < 2**31, got -5")
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--seed", "-1"], "--seed must be >= 0"),
+        (["--out", "/dev/null/x"], "--out: cannot write to /dev/null/x"),
+        (["--agents", "replay,dqn"], "cannot load agent 'dqn'"),
+    ],
+)
+def test_benchmark_usage_errors_come_before_the_episodes(
+    capsys, monkeypatch, argv: list[str], expected: str
+) -> None:
+    from agents import benchmark
+
+    def evaluate(*args, **kwargs):
+        raise AssertionError("the episodes ran before the usage error")
+
+    monkeypatch.setattr(benchmark, "evaluate", evaluate)
+    last = _usage_error(capsys, benchmark.main, [*argv, "--episodes", "1", "--no-plots", "--no-progress"])
+    assert expected in last, last
