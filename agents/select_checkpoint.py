@@ -6,7 +6,9 @@ Every checkpoint (and the run's final model) is scored on the stochastic paper c
 seeds; the winner has the highest success rate, then the lowest median settle time, then the lowest
 median final error. Use a seed other than the final benchmark's, so that selection does not tune to
 the episodes the benchmark reports. The winner's model, its VecNormalize statistics and the run's
-``run.json`` are copied to ``--out`` with a ``selection.json`` that lists every score.
+``run.json`` are copied to ``--out`` with a ``selection.json`` that lists every score, each file
+atomically (a temporary file renamed over the old one), so an interrupted copy leaves whole files,
+never a truncated one.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 from .base import Agent
 from .benchmark import evaluate
 from .sb3_agent import SB3Agent
+from .training import atomic_save
 
 __all__ = ["candidates", "main", "score"]
 
@@ -64,6 +67,10 @@ def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
     return policy
 
 
+def _copy(src: Path, dst: Path) -> None:
+    atomic_save(dst, lambda tmp: shutil.copyfile(src, tmp))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="run folder of train.py")
@@ -96,24 +103,25 @@ def main(argv: list[str] | None = None) -> int:
         )
     best = min(scores, key=lambda s: (-s["success_rate"], s["median_settle_time"], s["median_final_error"]))
     args.out.mkdir(parents=True, exist_ok=True)
-    shutil.copy(best["model"], args.out / "best_model.zip")
     stats = next(st for steps, m, st in found if str(m) == best["model"])
     if stats is not None:
-        shutil.copy(stats, args.out / "best_model_vecnormalize.pkl")
-    shutil.copy(args.run / "run.json", args.out / "run.json")
-    (args.out / "selection.json").write_text(
-        json.dumps(
-            {
-                "episodes": args.episodes,
-                "seed": args.seed,
-                "condition": "stochastic",
-                "best": best,
-                "scores": scores,
-            },
-            indent=2,
-            default=str,
-        )
+        _copy(stats, args.out / "best_model_vecnormalize.pkl")
+    elif (args.out / "best_model_vecnormalize.pkl").exists():  # an older selection's: not this model's
+        (args.out / "best_model_vecnormalize.pkl").unlink()
+    _copy(Path(best["model"]), args.out / "best_model.zip")
+    _copy(args.run / "run.json", args.out / "run.json")
+    selection = json.dumps(
+        {
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "condition": "stochastic",
+            "best": best,
+            "scores": scores,
+        },
+        indent=2,
+        default=str,
     )
+    atomic_save(args.out / "selection.json", lambda tmp: Path(tmp).write_text(selection))
     print(f"best: {best['steps']:,d} steps -> {args.out}")
     return 0
 
