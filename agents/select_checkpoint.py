@@ -1,11 +1,12 @@
 """Pick a train.py run's best checkpoint by benchmark evaluation and ship it as an agent.
 
-    python -m agents.select_checkpoint runs/ppo_residual --out agents/models/ppo --episodes 20 --seed 1000
+    python -m agents.select_checkpoint runs/ppo_residual --out agents/models/ppo --episodes 20
 
-Every checkpoint (and the run's final model) is scored on the stochastic paper condition with the same
-seeds; the winner has the highest success rate, then the lowest median settle time, then the lowest
-median final error. Use a seed other than the final benchmark's, so that selection does not tune to
-the episodes the benchmark reports. The winner's model, its VecNormalize statistics and the run's
+Every checkpoint (and the run's final model) is scored on the same episodes of every track (``--tracks``,
+default all four) with the strict metrics; the winner has the highest success rate over all of them,
+then the lowest median settle excess t_s − T*, then the lowest median final error. Selection uses
+selection seeds only (1000–1999, MODEL.md §9): a seed in the evaluation range is refused, so that no
+choice between models ever looks at the episodes the benchmark reports. The winner's model, its VecNormalize statistics and the run's
 ``run.json`` are copied to ``--out`` with a ``selection.json`` that lists every score, each file
 atomically (a temporary file renamed over the old one), so an interrupted copy leaves whole files,
 never a truncated one.
@@ -18,11 +19,15 @@ import json
 import math
 import shutil
 import statistics
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from crane_env.envs.tracks import SELECTION_SEEDS
+
 from .base import Agent
-from .benchmark import evaluate
+from .benchmark import EpisodeRecord, resolve_tracks
+from .benchmark import run as run_benchmark
 from .sb3_agent import SB3Agent
 from .training import atomic_save
 
@@ -44,15 +49,23 @@ def candidates(run: Path) -> list[tuple[int, Path, Path | None]]:
     return sorted(out)
 
 
-def score(results: list) -> dict[str, float]:
-    """Success rate, median settle time (s; inf if none settled) and median final error (m)."""
-    settle = [r.settle_time for r in results if r.success]
+def score(records: Sequence[EpisodeRecord]) -> dict[str, float]:
+    """Success rate, median settle excess t_s − T* (s; inf if none succeeded), median final error and
+    median residual oscillation (m), over all the records (every track)."""
+    excess = [r.metrics.settle_excess for r in records if r.metrics.success]
     return {
-        "success_rate": sum(r.success for r in results) / len(results),
-        "median_settle_time": statistics.median(settle) if settle else math.inf,
-        "median_final_error": statistics.median(r.final_error for r in results),
-        "median_residual_amplitude": statistics.median(r.residual_amplitude for r in results),
+        "success_rate": sum(r.metrics.success for r in records) / len(records),
+        "median_settle_excess": statistics.median(excess) if excess else math.inf,
+        "median_final_error": statistics.median(r.metrics.final_error for r in records),
+        "median_residual_amplitude": statistics.median(r.metrics.residual_amplitude for r in records),
     }
+
+
+def _load_candidate(spec: str) -> Agent:
+    """The agent of a candidate, ``"<run>|<model zip>|<VecNormalize file or ''>"`` (a string, so that
+    the benchmark's worker processes can load it)."""
+    run, model, stats = spec.split("|")
+    return _agent(Path(run), Path(model), Path(stats) if stats else None)
 
 
 def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
@@ -77,31 +90,40 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo)"
     )
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per track (default 20)")
+    parser.add_argument("--seed", type=int, default=SELECTION_SEEDS.start, help="first seed, 1000-1999")
+    parser.add_argument("--tracks", default="all", help="comma-separated tracks (default all four)")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
     parser.add_argument("--last", type=int, default=0, help="only the last N candidates (0: all)")
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    if not all(s in SELECTION_SEEDS for s in seeds):
+        parser.error(
+            f"--seed: selection uses seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1} only, got "
+            f"{seeds[0]}-{seeds[-1]}"
+        )
+    try:
+        tracks = resolve_tracks(args.tracks)
+    except ValueError as exc:
+        parser.error(str(exc))
     found = candidates(args.run)
     if not found:
         parser.error(f"{args.run}: no checkpoints or final model")
     if args.last:
         found = found[-args.last :]
     scores: list[dict[str, Any]] = []
-    for steps, model, stats in found:
-        results = evaluate(
-            {model.stem: _agent(args.run, model, stats)},
-            "stochastic",
-            args.episodes,
-            args.seed,
-            progress=False,
-        )
-        s = {"steps": steps, "model": str(model), **score(results)}
+    specs = [f"{args.run}|{model}|{stats or ''}" for _, model, stats in found]
+    records = run_benchmark(specs, tracks, seeds, workers=args.workers, loader=_load_candidate)
+    for (steps, model, _), spec in zip(found, specs):
+        s = {"steps": steps, "model": str(model), **score([r for r in records if r.agent == spec])}
         scores.append(s)
         print(
-            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle {s['median_settle_time']:.1f} s, "
+            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle excess {s['median_settle_excess']:.1f} s, "
             f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
         )
-    best = min(scores, key=lambda s: (-s["success_rate"], s["median_settle_time"], s["median_final_error"]))
+    best = min(scores, key=lambda s: (-s["success_rate"], s["median_settle_excess"], s["median_final_error"]))
     args.out.mkdir(parents=True, exist_ok=True)
     stats = next(st for steps, m, st in found if str(m) == best["model"])
     if stats is not None:
@@ -114,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         {
             "episodes": args.episodes,
             "seed": args.seed,
-            "condition": "stochastic",
+            "tracks": [t.name for t in tracks],
             "best": best,
             "scores": scores,
         },

@@ -34,7 +34,7 @@ Sweep file keys::
       n_envs: 16
       config: {ppo: agents/hyperparams/ppo_residual.yml, sac: sac_residual.yml}  # a path or a shipped file
       overrides: {sac: {learning_starts: 1000}}   # per-algorithm hyperparameter overrides
-    benchmark: {episodes: 20, seed: 0}           # stochastic wind at the trial's level
+    benchmark: {episodes: 20, seed: 1000}        # the paper track at the trial's wind level, selection seeds
 """
 
 from __future__ import annotations
@@ -53,6 +53,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from crane_env.envs.tracks import SELECTION_SEEDS
+
 from . import training
 
 ENV_KEYS = ("wind_speed", "randomize_load")  # trial parameters that set the environment
@@ -60,14 +62,14 @@ SCRIPT_PARAMS = ("algo", "seed")  # trial parameters that are train.py options
 TRAIN_OPTIONS = ("timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq")
 METRICS = (
     "success_rate",
-    "median_settle_time",
+    "median_settle_excess",
     "median_residual_amplitude",
     "median_final_error",
     "median_max_sway",
 )
 METRIC_LABELS = {
-    "success_rate": "success rate",
-    "median_settle_time": "median settle time (s)",
+    "success_rate": "success rate (strict)",
+    "median_settle_excess": "median settle excess t_s − T* (s)",
     "median_residual_amplitude": "median residual oscillation (m)",
     "median_final_error": "median final error (m)",
     "median_max_sway": "median max sway (deg)",
@@ -215,43 +217,36 @@ def train_argv(params: Mapping[str, Any], out: Path) -> list[str]:
 
 
 def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None) -> dict[str, float]:
-    """Benchmark the model a train.py run kept, in stochastic wind at the trial's level and with its
-    load setting; the per-episode results go to ``out`` if given."""
-    from . import load_agent
-    from .benchmark import CONDITIONS, Condition, evaluate, summarise, write_outputs
+    """Benchmark the model a train.py run kept on the paper track, at the trial's wind level and with
+    its load setting, on selection seeds (a sweep chooses between configurations, so it never looks
+    at evaluation seeds); the per-episode results go to ``out`` if given."""
+    from .benchmark import resolve_tracks, write_outputs
+    from .benchmark import run as run_benchmark
 
     bench = params.get("_benchmark", {})
-    base = CONDITIONS["stochastic"]
-    level = params.get("wind_speed", base.options["wind_speed"])
-    lo, hi = (level, level) if isinstance(level, (int, float)) else level
-    condition = Condition(
-        name="stochastic",
-        group="stochastic",
-        label=f"stochastic: {lo:g}-{hi:g} m/s, random direction, turbulence 0.14, gusts",
-        options={**base.options, "wind_speed": (float(lo), float(hi))},
-        stochastic=True,
+    env_kwargs = {k: params[k] for k in ENV_KEYS if k in params}
+    if "wind_speed" in env_kwargs and not isinstance(env_kwargs["wind_speed"], (int, float)):
+        env_kwargs["wind_speed"] = tuple(float(v) for v in env_kwargs["wind_speed"])
+    first = int(bench.get("seed", SELECTION_SEEDS.start))
+    seeds = list(range(first, first + int(bench.get("episodes", 20))))
+    records = run_benchmark(
+        [str(run)], resolve_tracks("paper"), seeds, workers=1, progress=False, env_kwargs=env_kwargs
     )
-    env_kwargs = {"randomize_load": bool(params["randomize_load"])} if "randomize_load" in params else {}
-    results = evaluate(
-        {"trial": load_agent(run)},
-        [condition],
-        int(bench.get("episodes", 20)),
-        int(bench.get("seed", 0)),
-        env_kwargs=env_kwargs,
-        progress=False,
-    )
-    summary = summarise(results)
     if out is not None:
-        write_outputs(results, summary, out)
-    entry = summary["table"]["stochastic"]["trial"]
+        summary = write_outputs(records, out, {"run": str(run), "env_kwargs": env_kwargs})
+    else:
+        from .benchmark import summarise
+
+        summary = summarise(records)
+    entry = summary["tracks"]["paper"][str(run)]
     return {
         "success_rate": entry["success_rate"],
-        "settled": entry["settled"],
+        "settled": entry["successes"],
         "episodes": entry["episodes"],
-        "median_settle_time": entry["settle_time"]["median"],
-        "median_residual_amplitude": entry["residual_amplitude"]["median"],
-        "median_final_error": entry["final_error"]["median"],
-        "median_max_sway": entry["max_sway"]["median"],
+        "median_settle_excess": entry["median_settle_excess"],
+        "median_residual_amplitude": entry["median_residual_amplitude"],
+        "median_final_error": entry["median_final_error"],
+        "median_max_sway": entry["median_max_sway"],
     }
 
 
@@ -374,10 +369,10 @@ def summary_markdown(rows: Sequence[Mapping[str, Any]], spec: Mapping[str, Any])
         f"# Sweep `{spec['name']}`",
         "",
         (
-            f"{done} of {len(rows)} trials done. Each trial: train.py, then the benchmark in stochastic wind "
+            f"{done} of {len(rows)} trials done. Each trial: train.py, then the benchmark on the paper track "
             f"at the trial's level ({spec['benchmark'].get('episodes', 20)} episodes from seed "
-            f"{spec['benchmark'].get('seed', 0)}); "
-            "mean ± std over the seeds (a settle time is the median over the settled episodes)."
+            f"{spec['benchmark'].get('seed', SELECTION_SEEDS.start)}); "
+            "mean ± std over the seeds (a settle excess is the median over the successful episodes)."
         ),
         "",
         "| algo | wind level (m/s) | randomize_load | seeds | "

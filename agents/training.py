@@ -46,13 +46,14 @@ from typing import Any
 
 import yaml
 
+from crane_env.envs.tracks import SELECTION_SEEDS, training_seed
+
 #: The shipped hyperparameter files (rl-zoo3 layout), found through the package, not the repository.
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 ENV_ID = "CraneWind-v0"
 #: Keys of the YAML block that configure this script rather than the algorithm.
 SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs", "residual")
 #: Seed offset of the evaluation environments, so they never draw the training episodes' wind.
-EVAL_SEED_OFFSET = 10_000
 #: Seeds must be below this (numpy's limit 2**32, less the offsets of the sub-environments).
 MAX_SEED = 2**31
 #: What a partly written file is called while it is written (see :func:`atomic_save`).
@@ -446,9 +447,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # --- environments: training batch and a separate evaluation batch on the paper scenario -------
     residual = hp.get("residual")  # {reference: agent name, scale: weight of the policy's correction}
-    eval_seed = args.seed + EVAL_SEED_OFFSET
+    # the seed protocol (MODEL.md §9): training envs from their own range, the evaluation that keeps
+    # the best model (a choice between models) on selection seeds, never on evaluation seeds
+    train_seed = training_seed(args.seed)
+    eval_seed = SELECTION_SEEDS.start
     try:
-        train_env = make_vec_env(n_envs, args.seed, dict(hp.get("env_kwargs") or {}), residual)
+        train_env = make_vec_env(n_envs, train_seed, dict(hp.get("env_kwargs") or {}), residual)
         eval_env = make_vec_env(
             min(args.eval_episodes, 8), eval_seed, dict(hp.get("eval_env_kwargs") or {}), residual
         )
@@ -582,6 +586,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "config": str(config_path),
         "hyperparams": hp,
         "residual": residual,
+        # the observation the policy was trained on, by name: a later observation feeds it these entries
+        "observation_names": list(train_env.get_attr("observation_names")[0]),
+        "training_seeds": [train_seed, train_seed + n_envs - 1],
+        "selection_seeds": [eval_seed, eval_seed + args.eval_episodes - 1],
         # the options this run parsed, also when called as main(argv) (e.g. by a sweep's trial)
         "command": shlex.join(["train.py", *(sys.argv[1:] if argv is None else argv)]),
     }
@@ -615,7 +623,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"train.py: {model.num_timesteps} steps in {wall:.0f} s; saved to {out}")
 
     if args.benchmark_episodes:
-        from .benchmark import main as benchmark
+        from .benchmark.cli import main as benchmark
 
         benchmark(
             [
@@ -624,11 +632,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "--episodes",
                 str(args.benchmark_episodes),
                 "--seed",
-                str(args.seed),
+                "0",  # a report on evaluation seeds; nothing is chosen from it
                 "--out",
                 str(out / "benchmark"),
-                "--conditions",
-                "stochastic",
+                "--tracks",
+                "paper",
                 "--no-plots",
             ]
         )

@@ -16,4 +16,4 @@ train:
   checkpoint_freq: 50000
   config: {ppo: agents/hyperparams/ppo_residual_lin.yml, sac: agents/hyperparams/sac_residual.yml}
   overrides: {ppo: {n_timesteps: 300000}, sac: {n_timesteps: 100000}}
-benchmark: {episodes: 10, seed: 0}
+benchmark: {episodes: 10, seed: 1000}  # selection seeds: a sweep chooses

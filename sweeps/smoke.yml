@@ -15,4 +15,4 @@ train:
   checkpoint_freq: 256
   config: {ppo: agents/hyperparams/ppo.yml, sac: agents/hyperparams/sac.yml}
   overrides: {sac: {learning_starts: 100, buffer_size: 10000, batch_size: 64}}
-benchmark: {episodes: 1, seed: 0}
+benchmark: {episodes: 1, seed: 1000}  # selection seeds: a sweep chooses

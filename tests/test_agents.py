@@ -60,7 +60,7 @@ def test_replay_reproduces_simulate_of_the_paper_cycle() -> None:
 
 def test_replay_holds_still_after_its_schedule() -> None:
     agent = ReplayAgent(duration=1.0)
-    acts = [agent.act(np.zeros(34, np.float32), {}) for _ in range(15)]
+    acts = [agent.act(np.zeros(OBSERVATION.size, np.float32), {}) for _ in range(15)]
     assert np.all(acts[0] == [1, 0, 0, 0]) and np.all(acts[-1] == 0)
 
 
@@ -168,7 +168,7 @@ def test_residual_references_get_the_info_an_evaluation_loop_gives(monkeypatch) 
     for i, recorder in enumerate(recorders):
         plain = _Recorder(real_load("zv"))
         env = make()
-        run_episode(env, plain, seed + i)  # the benchmark's loop
+        run_episode(env, plain, seed + i, track="paper", agent_name="plain")  # the benchmark loop
         obs, info = env.reset()  # the next episode, as SB3's autoreset starts it
         plain.reset()
         for _ in range(steps):

@@ -52,7 +52,10 @@ def test_registered_on_import() -> None:
     assert isinstance(env.unwrapped, CraneWindEnv) and env.spec.max_episode_steps == 900
     assert isinstance(gym.make("crane_env:CraneWind-v0").unwrapped, CraneWindEnv)
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
-    assert env.observation_space.shape == (OBSERVATION.size,) == (44,) and env.observation_space.dtype == np.float32
+    assert (
+        env.observation_space.shape == (OBSERVATION.size,) == (44,)
+        and env.observation_space.dtype == np.float32
+    )
     assert gym.make("CraneWind-v0", observe_wind=False).observation_space.shape == (42,)
 
 

@@ -227,19 +227,19 @@ def test_train_usage_error_in_a_subprocess_has_no_traceback(tmp_path: Path) -> N
 @pytest.mark.parametrize(
     ("argv", "expected"),
     [
-        (["--seed", "-1"], "--seed must be >= 0"),
-        (["--out", "/dev/null/x"], "--out: cannot write to /dev/null/x"),
-        (["--agents", "replay,dqn"], "cannot load agent 'dqn'"),
+        (["--agents", "replay", "--seed", "-1"], "--seed: expected an integer >= 0"),
+        (["--agents", "replay", "--out", "/dev/null/x"], "--out: cannot write to /dev/null/x"),
+        (["--agents", "replay,dqn"], "cannot load 'dqn'"),
     ],
 )
 def test_benchmark_usage_errors_come_before_the_episodes(
     capsys, monkeypatch, argv: list[str], expected: str
 ) -> None:
-    from agents import benchmark
+    from agents.benchmark import cli, runner
 
-    def evaluate(*args, **kwargs):
+    def run(*args, **kwargs):
         raise AssertionError("the episodes ran before the usage error")
 
-    monkeypatch.setattr(benchmark, "evaluate", evaluate)
-    last = _usage_error(capsys, benchmark.main, [*argv, "--episodes", "1", "--no-plots", "--no-progress"])
+    monkeypatch.setattr(runner, "run", run)
+    last = _usage_error(capsys, cli.main, [*argv, "--episodes", "1", "--no-plots", "--no-progress"])
     assert expected in last, last

@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 import agents
+from crane_env.envs.contract import OBSERVATION
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -80,7 +81,7 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
     assert meta["algo"] == algo and meta["final_timesteps"] >= int(steps)
     assert list((out / "tb").rglob("events.out.tfevents.*"))  # TensorBoard logs
     agent = agents.load_agent(out)
-    action = agent.act(np.zeros(34, np.float32), {})
+    action = agent.act(np.zeros(OBSERVATION.size, np.float32), {})
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
 
 
@@ -108,7 +109,7 @@ def test_same_seed_same_model(tmp_path: Path) -> None:
         )
         assert res.returncode == 0, res.stderr[-2000:]
         runs.append(agents.load_agent(out / "final_model.zip"))
-    obs = np.linspace(-1, 1, 34).astype(np.float32)
+    obs = np.linspace(-1, 1, OBSERVATION.size).astype(np.float32)
     assert np.array_equal(runs[0].act(obs, {}), runs[1].act(obs, {}))
 
 
@@ -291,12 +292,24 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-2000:]
     assert [c[0] for c in candidates(run)] == [512, 1024, 1024]  # two checkpoints and the final model
     shipped = tmp_path / "shipped"
-    assert select([str(run), "--out", str(shipped), "--episodes", "1", "--seed", "5"]) == 0
+    # selection never looks at evaluation seeds
+    with pytest.raises(SystemExit):
+        select([str(run), "--out", str(shipped), "--episodes", "1", "--seed", "5"])
+    assert (
+        select(
+            [str(run), "--out", str(shipped), "--episodes", "1", "--tracks", "paper,noisy", "--workers", "1"]
+        )
+        == 0
+    )
     selection = json.loads((shipped / "selection.json").read_text())
     best = selection["best"]
     assert len(selection["scores"]) == 3 and best in selection["scores"]
+    assert selection["seed"] == 1000 and selection["tracks"] == ["paper", "noisy"]
+    meta = json.loads((run / "run.json").read_text())
+    assert len(meta["observation_names"]) == OBSERVATION.size and meta["training_seeds"][0] >= 1_000_000
     assert all(
-        (-best["success_rate"], best["median_settle_time"]) <= (-s["success_rate"], s["median_settle_time"])
+        (-best["success_rate"], best["median_settle_excess"])
+        <= (-s["success_rate"], s["median_settle_excess"])
         for s in selection["scores"]
     )
     agent = agents.load_agent(shipped)

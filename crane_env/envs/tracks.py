@@ -12,7 +12,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["TRACKS", "Track", "track"]
+__all__ = [
+    "EVALUATION_SEEDS",
+    "SELECTION_SEEDS",
+    "TRACKS",
+    "TRAINING_SEED_BASE",
+    "Track",
+    "seed_range",
+    "track",
+    "training_seed",
+]
 
 
 @dataclass(frozen=True)
@@ -78,3 +87,29 @@ def track(name: str) -> Track:
         if name in (t.name, t.id):
             return t
     raise ValueError(f"track: unknown {name!r}; tracks are {[t.name for t in TRACKS]}")
+
+
+# --- the seed protocol (MODEL.md §9) ------------------------------------------------------------
+#: Seeds the benchmark evaluates on (the README's tables use 0–99 on every track).
+EVALUATION_SEEDS = range(1000)
+#: Seeds for choosing between models and checkpoints; never for evaluation, never for training.
+SELECTION_SEEDS = range(1000, 2000)
+#: Training environments are seeded from here on (sub-environment i of run seed s: ``TRAINING_SEED_BASE +
+#: 1000·s + i``), well clear of both ranges above.
+TRAINING_SEED_BASE = 1_000_000
+
+
+def seed_range(seed: int) -> str:
+    """Which range of the protocol a seed belongs to: ``"evaluation"``, ``"selection"`` or ``"training"``."""
+    if seed in EVALUATION_SEEDS:
+        return "evaluation"
+    if seed in SELECTION_SEEDS:
+        return "selection"
+    return "training"
+
+
+def training_seed(run_seed: int, env_index: int = 0) -> int:
+    """The seed of training sub-environment ``env_index`` of a run with seed ``run_seed`` (>= 0)."""
+    if run_seed < 0 or not 0 <= env_index < 1000:
+        raise ValueError(f"run_seed: expected >= 0 and env_index in [0, 1000), got {run_seed}, {env_index}")
+    return TRAINING_SEED_BASE + 1000 * run_seed + env_index

@@ -1,0 +1,124 @@
+"""The benchmark's command line::
+
+    python -m agents.benchmark --tracks paper,pick_and_place,noisy,storm \\
+        --agents replay,direct_zv,ppo,sac --episodes 100 --seed 0 --out results/benchmark
+
+runs every agent on the same episodes (seeds ``seed .. seed + episodes − 1``) of every track on all
+cores, then writes ``results.csv``, ``summary.json``, ``summary.md``, ``leaderboard.md`` and one
+figure per track into ``--out``. ``--readme README.md`` also replaces the README's leaderboard.
+Usage errors (a bad seed, an unknown agent or track, an output folder that cannot be written) stop it
+with one line and exit status 2, before any episode runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from .tracks import EVALUATION_SEEDS, resolve_tracks, seed_range
+
+__all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m agents.benchmark", description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--tracks", default="all", help="comma-separated: paper,pick_and_place,noisy,storm (default all)"
+    )
+    p.add_argument(
+        "--agents", required=True, help="comma-separated names for agents.load_agent, or run folders"
+    )
+    p.add_argument("--episodes", type=int, default=100, help="episodes per agent and track (default 100)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="first reset seed (default 0; evaluation seeds are 0-999)"
+    )
+    p.add_argument("--out", type=Path, default=Path("results/benchmark"), help="output folder")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--readme", type=Path, default=None, help="also replace this README's leaderboard")
+    return p
+
+
+def _writable(folder: Path) -> str | None:
+    """None if files can be written into ``folder`` (created if needed), else why not."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        return f"{exc.strerror or exc}"
+    return None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
+    if args.seed < 0:
+        parser.error(f"--seed: expected an integer >= 0, got {args.seed}")
+    if args.workers is not None and args.workers < 1:
+        parser.error(f"--workers: expected an integer >= 1, got {args.workers}")
+    try:
+        tracks = resolve_tracks(args.tracks)
+    except ValueError as exc:
+        parser.error(str(exc))
+    names = [a.strip() for a in args.agents.split(",") if a.strip()]
+    if not names:
+        parser.error("--agents: none given")
+    problem = _writable(args.out)
+    if problem:
+        parser.error(f"--out: cannot write to {args.out}: {problem}")
+    if args.readme is not None and not args.readme.is_file():
+        parser.error(f"--readme: no such file: {args.readme}")
+    from .. import load_agent
+
+    for name in names:  # fail now, not in a worker after minutes of episodes
+        try:
+            load_agent(name)
+        except Exception as exc:  # noqa: BLE001 - any loader error becomes one line naming the agent
+            parser.error(f"--agents: cannot load {name!r}: {exc}")
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    ranges = sorted({seed_range(s) for s in seeds})
+    if ranges != ["evaluation"]:
+        print(
+            f"note: seeds {seeds[0]}-{seeds[-1]} are not all evaluation seeds "
+            f"({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1}): {', '.join(ranges)}",
+            file=sys.stderr,
+        )
+
+    from .plots import make_plots
+    from .report import format_leaderboard, update_readme, write_outputs
+    from .runner import run
+
+    workers = args.workers or os.cpu_count() or 1
+    start = time.perf_counter()
+    records = run(names, tracks, seeds, workers=workers, progress=not args.no_progress)
+    wall = time.perf_counter() - start
+    command = "python -m agents.benchmark " + " ".join(
+        shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])
+    )
+    meta = {
+        "command": command,
+        "tracks": [t.name for t in tracks],
+        "agents": names,
+        "seeds": [seeds[0], seeds[-1]],
+        "workers": workers,
+        "wall_time_s": wall,
+    }
+    summary = write_outputs(records, args.out, meta)
+    if not args.no_plots:
+        make_plots(records, summary, args.out)
+    board = format_leaderboard(summary)
+    if args.readme is not None:
+        update_readme(args.readme, board, command.replace(" --readme " + str(args.readme), ""))
+    print(board)
+    print(f"\n{len(records)} episodes in {wall:.0f} s on {workers} processes; results in {args.out}")
+    return 0
