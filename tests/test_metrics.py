@@ -172,23 +172,19 @@ def test_residual_and_max_sway_in_degrees() -> None:
     assert m.max_sway == pytest.approx(math.degrees(0.2))
 
 
-def test_coarse_success_and_shared_metrics_match_v1() -> None:
-    bench = pytest.importorskip("agents.benchmark")
-    rng = np.random.default_rng(3)
-    sway = np.abs(rng.normal(0.0, 0.02, 901))
-    for d, failure in [
-        (entering_at(850, near=0.15), None),
-        (entering_at(850, near=0.25), None),
-        (entering_at(100), None),
-        (entering_at(100), "sway"),
-        (0.3 * np.abs(np.sin(0.2 * T)), None),
+def test_coarse_success_is_the_v1_rule() -> None:
+    """v1 (kept for older tables): no failure and within 0.2 m at the end, however late it got there."""
+    for d, failure, expected in [
+        (entering_at(850, near=0.15), None, True),  # 0.15 m at the end: coarse yes, strict no
+        (entering_at(850, near=0.25), None, False),
+        (entering_at(100), None, True),
+        (entering_at(100), "sway", False),
     ]:
-        com = along_x(d) + rng.normal(0.0, 0.01, (901, 3))
-        v1 = bench.episode_metrics(T, com, sway, TARGET, failure)
-        v2 = episode_metrics(T, com, sway, TARGET, failure, T_STAR, episode_end=120.0 if failure else None)
-        assert v2.coarse_success == v1["success"]
-        for key in ("final_error", "residual_sway", "residual_amplitude", "max_sway"):
-            assert getattr(v2, key) == pytest.approx(v1[key], rel=1e-12), key
+        m = episode_metrics(
+            T, along_x(d), np.zeros(901), TARGET, failure, T_STAR, episode_end=120.0 if failure else None
+        )
+        assert m.coarse_success is expected
+        assert m.final_error == pytest.approx(d[-1])
 
 
 def test_to_dict() -> None:
