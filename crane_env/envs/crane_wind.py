@@ -182,13 +182,18 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     The load hangs at rest straight below the boom tip, upright, joints at rest. ``scenario="paper"``:
     the paper's start pose (φ, r, θ, ρ) = (0, 10 m, 60°, 5 m) and, as target, where the load hangs at
     rest below the end pose of the paper's work cycle (3.51 rad, 13.51 m, 19.78°, 10.265 m).
-    ``scenario="random"``: start and target poses uniform in φ ∈ [−π, π), r ∈ [8, 20] m,
-    θ ∈ [15°, 75°], ρ ∈ [2, 15] m, with the box at least 0.5 m clear of the ground.
+    ``scenario="pick_and_place"`` (formerly ``"random"``): start and target poses uniform in
+    φ ∈ [−π, π), r ∈ [8, 20] m, θ ∈ [15°, 75°], ρ ∈ [2, 15] m, with the box at least 0.5 m clear of
+    the ground, the target redrawn until the task's bound T* is at most 45 s. ``info["time_bound"]``
+    is T* (s, :mod:`crane_env.envs.time_bound`). The four tracks of MODEL.md §9 are registered ids
+    over this class (:data:`crane_env.envs.tracks.TRACKS`): ``CraneWind-v0`` (paper),
+    ``CraneWindPickPlace-v0``, ``CraneWindNoisy-v0`` (realistic sensors) and ``CraneWindStorm-v0``.
 
     All randomness comes from ``np_random``: a reset draws the load (with ``randomize_load``), the
-    poses, the mean wind and two 64-bit seeds, of the turbulence and of the gust streams that the
-    compiled step advances every period (:mod:`crane_env.physics.wind`). The same seed gives bitwise
-    the same wind whatever the actions, and the same trajectory for the same actions.
+    poses, the mean wind and three 64-bit seeds, of the turbulence, the gust and the sensor-noise
+    streams that the compiled step advances every period (:mod:`crane_env.physics.wind`). The same
+    seed gives bitwise the same wind and readings whatever the actions, and the same trajectory for
+    the same actions.
 
     ## Episode End
 
@@ -215,6 +220,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``randomize_load``: mass 2–12 t, edges 2–5 × 1–2 × 1–2 m, C_D 0.8–1.3, attached at the top face.
     * ``load``, ``crane``: :class:`~crane_env.LoadParams`, :class:`~crane_env.CraneParams`.
     * ``observe_wind``: include the anemometer in the observation.
+    * ``sensors``: None (the true state), ``"realistic"`` or a
+      :class:`~crane_env.envs.sensors.SensorParams` (encoders, rope-angle sensor, anemometer, dead time).
+    * ``max_sway``: the sway (rad) above which the episode fails (30°).
     * ``render_mode``: ``"rgb_array"`` or ``"human"`` (pygame).
     * ``reward_weights``: override terms of the reward (keys ``position``, ``precision``,
       ``precision_scale``, ``sway``, ``sway_rate``, ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
@@ -231,6 +239,12 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
       length given to ``gymnasium.make`` now also sets ``time_left`` and the failure charge; failure
       code 3 is named ``"sway_limit"`` (was ``"sway"``); gusts scale with the turbulence and vanish
       in calm air; a ``wind=`` template that sets a field another option owns is refused.
+    * v0, tracks (breaks trained models' input, not the dynamics): the observation grows from 34 to 44
+      entries (the load's nominal parameters and the previous action, before ``time_left``); models
+      trained on the 34 are fed their entries by name (:class:`agents.sb3_agent.SB3Agent`). A reset
+      draws three stream seeds instead of two, so a seeded env's later episodes differ from before.
+      ``info["time_bound"]``; ``scenario="random"`` is now ``"pick_and_place"`` with T* ≤ 45 s; an
+      invalid initial state ends on the first step instead of raising; stepping after the end warns.
     """
 
     # gymnasium declares metadata as a plain attribute, not a ClassVar
