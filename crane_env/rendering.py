@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -131,7 +131,7 @@ def _frame_along(u: np.ndarray, side_hint: np.ndarray) -> np.ndarray:
 
 def _lerp_color(a: tuple[int, int, int], b: tuple[int, int, int], t: float) -> tuple[int, int, int]:
     t = min(max(t, 0.0), 1.0)
-    return tuple(int(round(a[i] + (b[i] - a[i]) * t)) for i in range(3))  # type: ignore[return-value]
+    return (round(a[0] + (b[0] - a[0]) * t), round(a[1] + (b[1] - a[1]) * t), round(a[2] + (b[2] - a[2]) * t))
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:
@@ -357,7 +357,7 @@ class CraneRenderer:
         scene_height: height that is kept in view (m).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"]}
+    metadata: ClassVar[dict[str, list[str]]] = {"render_modes": ["human", "rgb_array"]}
 
     def __init__(
         self,
@@ -498,7 +498,7 @@ class CraneRenderer:
 
         bg = pygame.Surface((self.width, self.height))
         cam = self._camera
-        horizon = int(round(cam.horizon_y))
+        horizon = round(cam.horizon_y)
         for y in range(self.height):
             if y < horizon:
                 t = y / max(horizon, 1)
@@ -527,7 +527,7 @@ class CraneRenderer:
         # working radius of the boom, faint
         ts = np.linspace(0, 2 * math.pi, 97)
         ring = np.column_stack([21.0 * np.cos(ts), 21.0 * np.sin(ts), np.zeros_like(ts)])
-        pygame.draw.aalines(bg, GRID_MAJOR, True, cam.project(ring)[0])
+        pygame.draw.aalines(bg, GRID_MAJOR, True, cam.project(ring)[0].tolist())
         # the carrier's shadow (outriggers included)
         self._shadow_polygon(bg, np.array([[-5.2, -1.4], [5.3, -1.4], [5.3, 1.4], [-5.2, 1.4]]))
         for x0 in (-4.2, 3.2):
@@ -684,7 +684,7 @@ class CraneRenderer:
         import pygame
 
         r = max(4, round(self.height / 55))
-        center = (int(round(x)), int(round(y)))
+        center = (round(x), round(y))
         pygame.draw.circle(self.surface, (255, 255, 255), center, r + 2, 2)
         pygame.draw.circle(self.surface, TARGET_COLOR, center, r, 2)
         for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
@@ -762,9 +762,9 @@ class CraneRenderer:
                 pygame.draw.aaline(surf, color, a, b)
                 if width > 1:  # parallel anti-aliased strokes: smoother than a thick pygame line
                     d = b - a
-                    n = float(np.hypot(d[0], d[1]))
-                    if n > 1e-9:
-                        off = np.array([-d[1], d[0]]) / n
+                    norm = float(np.hypot(d[0], d[1]))
+                    if norm > 1e-9:
+                        off = np.array([-d[1], d[0]]) / norm
                         for k in range(1, width):
                             pygame.draw.aaline(surf, color, a + k * off, b + k * off)
                 continue
@@ -827,10 +827,12 @@ class CraneRenderer:
             nrm = np.array([-d[1], d[0]])
             head = min(0.32 * float(np.linalg.norm(vec)) + 3.0, 0.14 * iw)
             base = tip - d * head
-            pygame.draw.line(surf, WIND_COLOR, (cx, cy), base, max(2, round(iw / 40)))
+            pygame.draw.line(
+                surf, WIND_COLOR, (cx, cy), (float(base[0]), float(base[1])), max(2, round(iw / 40))
+            )
             wings = [(base + nrm * head * 0.5).tolist(), (base - nrm * head * 0.5).tolist()]
             pygame.draw.polygon(surf, WIND_COLOR, [tip.tolist(), *wings])
-        pygame.draw.circle(surf, WIND_COLOR, (int(round(cx)), int(round(cy))), 3)
+        pygame.draw.circle(surf, WIND_COLOR, (round(cx), round(cy)), 3)
         speed = float(np.linalg.norm(f.wind))
         lbl = self._font_small.render(f"wind {speed:.1f} m/s", True, TEXT_COLOR)
         surf.blit(lbl, (ix + (iw - lbl.get_width()) / 2, iy + ih - label_h - 1))

@@ -101,7 +101,7 @@ def test_load_drawn_at_its_projection(renderer):
     # (the load, its rope and shadow), not the whole picture
     x0, y0, w, h = renderer.hud_rect
     diff[y0 : y0 + h, x0 : x0 + w] = False
-    ys, xs = np.nonzero(diff)
+    _, xs = np.nonzero(diff)
     assert diff.mean() < 0.1
     p_a, p_b = renderer.project(np.array([base.com, shifted.com]))
     x_lo, x_hi = min(p_a[0], p_b[0]) - 60, max(p_a[0], p_b[0]) + 60
