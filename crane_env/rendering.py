@@ -10,15 +10,18 @@ and the wind) onto a plain :class:`pygame.Surface` through a fixed perspective c
   :func:`pygame.display.set_mode`), the clock is ticked at ``fps`` and ``render`` returns ``None``.
 
 The camera is set once per renderer (never re-framed per frame): it looks at the scene from an
-elevated oblique angle and is auto-framed on the crane's whole working envelope (boom up to ~20 m
-from its foot, a load anywhere down to the ground, about 23 m around the slewing axis and 0–23 m
-high), so an episode plays in a steady view.
+elevated oblique angle and is auto-framed on the working envelope of the crane it is given
+(:class:`~crane_env.physics.params.CraneParams`, see :func:`working_envelope`): the boom tip
+anywhere within the longest boom of its foot, a load hanging from it on the longest rope down to the
+ground, all the way round the slewing axis. For the default crane that is about 23 m around the
+axis and 0–23 m high. The camera distance scales with the envelope, so a larger crane is seen from
+proportionally further away in the same perspective, and an episode plays in a steady view.
 
 Geometry (world frame, z up, metres): the carrier (truck) is fixed along +x around the slewing axis
 at the origin; the superstructure turns with the slew angle φ and carries the boom foot
-``(−R0·cos φ, −R0·sin φ, H0)``; the telescopic boom runs from the foot to the tip Ω (base section
-:data:`BASE_SECTION_LENGTH` m, the extended part thinner); the rope runs from Ω to the attachment
-point P on the load; the load is drawn in its true orientation from its 8 vertices
+``(−R0·cos φ, −R0·sin φ, H0)``; the telescopic boom runs from the foot to the tip Ω (the base
+section as long as the crane's shortest boom, :data:`BASE_SECTION_LENGTH` m by default, the extended
+part thinner); the rope runs from Ω to the attachment point P on the load; the load is drawn in its true orientation from its 8 vertices
 ``C + R·(±a/2, ±b/2, ±c/2)``. Filled faces of every solid are back-face culled and painted back to
 front (painter's algorithm) with flat Lambert shading and dark edges.
 
@@ -36,10 +39,32 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pygame
 
-__all__ = ["BASE_SECTION_LENGTH", "LOAD_COLOR", "CraneRenderer", "RenderFrame", "demo_frame"]
+    from .physics.params import CraneParams
 
-#: Length of the boom's fixed base section (m); the rest of the boom is the thinner extension.
+__all__ = [
+    "BASE_SECTION_LENGTH",
+    "LOAD_COLOR",
+    "CraneRenderer",
+    "RenderFrame",
+    "WorkingEnvelope",
+    "demo_frame",
+    "working_envelope",
+]
+
+#: Length of the default crane's fixed base section (m), its shortest boom; the rest of the boom is the
+#: thinner extension. A renderer draws the base section as long as its crane's shortest boom.
 BASE_SECTION_LENGTH = 8.0
+
+#: Boom head beyond the tip (m), and room around the hanging load for the box and a little sway (m),
+#: both added to the working envelope the camera is framed on.
+_HEAD_ALLOWANCE = 0.5
+_LOAD_ALLOWANCE = 2.0
+#: Radius (m) around the slewing axis always in view: the carrier (truck) is drawn at a fixed size.
+_CARRIER_RADIUS = 6.0
+#: The default crane's envelope size (m) and the camera distance (m) tuned for it; the distance and
+#: the ground grid scale with the envelope from there.
+_TUNED_SIZE = 23.0
+_TUNED_DISTANCE = 95.0
 
 # --------------------------------------------------------------------------------------------------
 # palette (RGB)
@@ -134,6 +159,15 @@ def _lerp_color(a: tuple[int, int, int], b: tuple[int, int, int], t: float) -> t
     return (round(a[0] + (b[0] - a[0]) * t), round(a[1] + (b[1] - a[1]) * t), round(a[2] + (b[2] - a[2]) * t))
 
 
+def _nice_step(x: float) -> float:
+    """The smallest of 1, 2, 5 times a power of ten that is at least ``x`` (> 0)."""
+    p = 10.0 ** math.floor(math.log10(x))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * p >= x * (1 - 1e-12):
+            return m * p
+    return 10.0 * p  # pragma: no cover - unreachable
+
+
 def _convex_hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (monotone chain) of 2-D points (N, 2), counter-clockwise, as an (M, 2) array."""
     pts = sorted(map(tuple, points))
@@ -168,8 +202,8 @@ class RenderFrame:
         slew: slew angle φ (rad), the superstructure's heading from +x towards +y.
         boom_foot: boom foot position (3,) (m), ``(−R0·cos φ, −R0·sin φ, H0)``.
         tip: boom tip Ω (3,) (m).
-        boom_length: telescopic boom length r (m); the first :data:`BASE_SECTION_LENGTH` m are drawn as
-            the base section, the rest as the thinner extension.
+        boom_length: telescopic boom length r (m); the first ``CraneRenderer.base_section`` m (the
+            crane's shortest boom) are drawn as the base section, the rest as the thinner extension.
         attachment: rope attachment point P on the load (3,) (m).
         com: load centre C (3,) (m).
         rotation: body-to-world rotation matrix (3, 3) of the load box.
@@ -215,6 +249,101 @@ class RenderFrame:
         object.__setattr__(self, "box_size", size)
         for name in ("slew", "boom_length", "sway_deg", "time"):
             object.__setattr__(self, name, float(getattr(self, name)))
+
+
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WorkingEnvelope:
+    """The space a crane's boom and load can take, bounded as a solid of revolution about the slewing axis.
+
+    The camera of :class:`CraneRenderer` is framed on it (:meth:`points`). Build it from a crane's
+    parameters with :func:`working_envelope`.
+
+    Attributes:
+        foot_offset: R0, boom foot behind the slewing axis (m).
+        foot_height: H0, boom foot height (m); the boom never points below the horizontal, so every tip
+            is at least this high.
+        reach: longest boom plus the boom head (m): every tip lies within this distance of the foot.
+        hang: longest rope plus room for the box (m): how far below its tip the load can be.
+        radius: largest horizontal distance from the slewing axis kept in view (m).
+        height: height kept in view (m).
+        tip_radius: ``R0 + r_max``, no boom tip is further from the slewing axis (m); drawn as a ring
+            on the ground.
+    """
+
+    foot_offset: float
+    foot_height: float
+    reach: float
+    hang: float
+    radius: float
+    height: float
+    tip_radius: float
+
+    @property
+    def size(self) -> float:
+        """The larger of :attr:`radius` and :attr:`height` (m): the scale of the scene."""
+        return max(self.radius, self.height)
+
+    def radius_at(self, z: float) -> float:
+        """Horizontal radius (m) around the slewing axis that a tip or a load can reach at height ``z`` (m).
+
+        A load at height z hangs from a tip between ``max(z, H0)`` and ``z + hang`` high; the tips
+        lie within :attr:`reach` of the foot, which is counted on the far side of the axis (a bound
+        for every slew angle). Never less than the carrier's radius, never more than :attr:`radius`.
+        """
+        r = _CARRIER_RADIUS
+        if z + self.hang >= self.foot_height:  # some tip is high enough above z for its load to be here
+            dz = max(z, self.foot_height) - self.foot_height
+            tip = self.foot_offset + math.sqrt(max(0.0, self.reach**2 - dz**2))
+            r = max(r, min(self.radius, tip + _LOAD_ALLOWANCE))
+        return r
+
+    def points(self, levels: int = 12, azimuths: int = 48) -> np.ndarray:
+        """Points (levels · azimuths, 3) (m) on circles of :meth:`radius_at` at heights 0…:attr:`height`."""
+        out = []
+        for z in np.linspace(0.0, self.height, levels):
+            rho = self.radius_at(float(z))
+            for a in np.linspace(0.0, 2 * math.pi, azimuths, endpoint=False):
+                out.append((rho * math.cos(a), rho * math.sin(a), z))
+        return np.array(out)
+
+
+def working_envelope(
+    crane: CraneParams | None = None,
+    *,
+    radius: float | None = None,
+    height: float | None = None,
+) -> WorkingEnvelope:
+    """The :class:`WorkingEnvelope` of a crane, from its boom foot, telescope, luff and winch limits.
+
+    Args:
+        crane: the crane's parameters (default: ``CraneParams()``).
+        radius: override of the horizontal radius kept in view (m); default ``R0 + r_max`` (no tip is
+            further from the axis, whatever the luff) plus room for the load.
+        height: override of the height kept in view (m); default ``H0 + r_max`` plus the boom head.
+
+    The default crane (R0 = 1 m, H0 = 2.5 m, r ≤ 20 m, ρ ≤ 25 m) gives a 23 m radius and height.
+    """
+    if crane is None:
+        from .physics.params import CraneParams
+
+        crane = CraneParams()
+    r0, h0 = crane.boom_foot_offset, crane.boom_foot_height
+    r_max = crane.telescope_limits[1]
+    env = WorkingEnvelope(
+        foot_offset=r0,
+        foot_height=h0,
+        reach=r_max + _HEAD_ALLOWANCE,
+        hang=crane.winch_limits[1] + _LOAD_ALLOWANCE,
+        radius=r0 + r_max + _LOAD_ALLOWANCE if radius is None else float(radius),
+        height=h0 + r_max + _HEAD_ALLOWANCE if height is None else float(height),
+        tip_radius=r0 + r_max,
+    )
+    for name in ("radius", "height"):
+        value = getattr(env, name)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"scene_{name}: must be a positive finite length (m), got {value!r}")
+    return env
 
 
 # --------------------------------------------------------------------------------------------------
@@ -350,11 +479,15 @@ class CraneRenderer:
         width, height: picture size (px).
         render_mode: ``"rgb_array"`` (return ``uint8`` arrays, no window) or ``"human"`` (show a window).
         fps: frame rate the ``"human"`` mode is paced at (frames/s).
+        crane: the crane whose working envelope the camera is framed on (:func:`working_envelope`),
+            and whose shortest boom is drawn as the base section; default ``CraneParams()``.
         azimuth_deg: camera direction seen from the scene, from +x towards +y (deg).
         elevation_deg: camera elevation above the horizontal (deg).
-        camera_distance: camera distance from the scene centre (m).
-        scene_radius: horizontal radius around the slewing axis that is kept in view (m).
-        scene_height: height that is kept in view (m).
+        camera_distance: camera distance from the scene centre (m); default proportional to the
+            envelope's size (95 m for the default crane's 23 m).
+        scene_radius: horizontal radius around the slewing axis that is kept in view (m); default
+            from the crane (23 m for the default crane).
+        scene_height: height that is kept in view (m); default from the crane (23 m for the default).
     """
 
     metadata: ClassVar[dict[str, list[str]]] = {"render_modes": ["human", "rgb_array"]}
@@ -366,11 +499,12 @@ class CraneRenderer:
         render_mode: str = "rgb_array",
         fps: int = 10,
         *,
+        crane: CraneParams | None = None,
         azimuth_deg: float = -52.0,
         elevation_deg: float = 20.0,
-        camera_distance: float = 95.0,
-        scene_radius: float = 23.0,
-        scene_height: float = 23.0,
+        camera_distance: float | None = None,
+        scene_radius: float | None = None,
+        scene_height: float | None = None,
     ) -> None:
         if render_mode not in self.metadata["render_modes"]:
             modes = self.metadata["render_modes"]
@@ -395,13 +529,21 @@ class CraneRenderer:
         self._font_fail.set_bold(True)
 
         # camera: fixed for the renderer's life, framed on the crane's working envelope
-        envelope = []
-        for z in np.linspace(0.0, scene_height, 12):
-            # the boom reaches ~20.5 m from its foot (2.5 m up, 1 m behind the axis), plus the load
-            rho = min(scene_radius, 1.0 + math.sqrt(max(0.0, 20.5**2 - (z - 2.5) ** 2)) + 2.0)
-            rho = max(rho, 6.0)  # keep the carrier in view at any height
-            for a in np.linspace(0.0, 2 * math.pi, 48, endpoint=False):
-                envelope.append((rho * math.cos(a), rho * math.sin(a), z))
+        if crane is None:
+            from .physics.params import CraneParams
+
+            crane = CraneParams()
+        #: The envelope the camera is framed on (:func:`working_envelope`).
+        self.envelope = working_envelope(crane, radius=scene_radius, height=scene_height)
+        #: Length of the boom's base section as drawn (m): the crane's shortest boom.
+        self.base_section = float(crane.telescope_limits[0])
+        self._scale = self.envelope.size / _TUNED_SIZE
+        if camera_distance is None:
+            camera_distance = _TUNED_DISTANCE * self._scale
+        if not (math.isfinite(camera_distance) and camera_distance > 0):
+            raise ValueError(
+                f"camera_distance: must be a positive finite length (m), got {camera_distance!r}"
+            )
         top_margin = 0.04 * self.height
         self._camera = _Camera(
             self.width,
@@ -409,8 +551,8 @@ class CraneRenderer:
             math.radians(azimuth_deg),
             math.radians(elevation_deg),
             camera_distance,
-            np.array([0.0, 0.0, 0.35 * scene_height]),
-            np.array(envelope),
+            np.array([0.0, 0.0, 0.35 * self.envelope.height]),
+            self.envelope.points(),
             (0.03 * self.width, top_margin, 0.03 * self.width, 0.03 * self.height),
         )
         self._ground_jacobian = self._ground_plane_jacobian()
@@ -507,26 +649,36 @@ class CraneRenderer:
                 t = (y - horizon) / max(self.height - horizon, 1)
                 color = _lerp_color(GROUND_FAR, GROUND_NEAR, t**0.7)
             pygame.draw.line(bg, color, (0, y), (self.width, y))
-        # grid over the visible ground: 2 m lines near the crane, 10 m lines out to the frame's edge
-        reach = 40.0
+        # grid over the visible ground: minor lines near the crane, major lines (every fifth) out to
+        # the frame's edge; 2 m and 10 m, out to 30 m and at most 150 m for the default crane, scaled
+        # with the envelope by 1-2-5 steps
+        scale = self._scale
+        step = _nice_step(2.0 * scale)
+        major = 5 * step
+        far = math.ceil(150.0 * scale / major) * major
+        reach = 40.0 * scale
         for sx, sy in ((0, 0), (self.width, 0), (0, self.height), (self.width, self.height)):
             g = cam.ground_point(sx, sy)
-            reach = max(reach, float(np.abs(g[:2]).max()) if g is not None else 150.0)
-        extent = int(min(150.0, math.ceil(reach / 10.0) * 10))
-        for k in range(-extent, extent + 1, 2):
-            if k % 10 == 0:
+            reach = max(reach, float(np.abs(g[:2]).max()) if g is not None else far)
+        extent = min(far, math.ceil(reach / major) * major)
+        near = math.ceil(30.0 * scale / major) * major
+        n_lines = round(extent / step)
+        for i in range(-n_lines, n_lines + 1):
+            k = i * step
+            if i % 5 == 0:
                 color, lim = GRID_MAJOR, extent
-            elif abs(k) <= 30:
-                color, lim = GRID_MINOR, 30
+            elif abs(k) <= near:
+                color, lim = GRID_MINOR, near
             else:
                 continue
             for a, b in (((k, -lim, 0), (k, lim, 0)), ((-lim, k, 0), (lim, k, 0))):
                 xy, depth = cam.project(np.array([a, b], dtype=np.float64))
                 if depth.min() > 1.0:
                     pygame.draw.aaline(bg, color, xy[0], xy[1])
-        # working radius of the boom, faint
+        # reach of the boom from the slewing axis, faint
         ts = np.linspace(0, 2 * math.pi, 97)
-        ring = np.column_stack([21.0 * np.cos(ts), 21.0 * np.sin(ts), np.zeros_like(ts)])
+        ring_r = self.envelope.tip_radius
+        ring = np.column_stack([ring_r * np.cos(ts), ring_r * np.sin(ts), np.zeros_like(ts)])
         pygame.draw.aalines(bg, GRID_MAJOR, True, cam.project(ring)[0].tolist())
         # the carrier's shadow (outriggers included)
         self._shadow_polygon(bg, np.array([[-5.2, -1.4], [5.3, -1.4], [5.3, 1.4], [-5.2, 1.4]]))
@@ -593,7 +745,7 @@ class CraneRenderer:
         length = float(np.linalg.norm(axis))
         if length > 1e-6:
             u = axis / length
-            base = min(BASE_SECTION_LENGTH, length)
+            base = min(self.base_section, length)
             frame = _frame_along(u, side)
             w = frame[:, 2]
             boxes += _prism(foot - 0.3 * u, foot + base * u, 0.36, 0.42, BOOM_BASE_COLOR, side)

@@ -13,6 +13,7 @@ import pytest
 
 pygame = pytest.importorskip("pygame")
 
+from crane_env import CraneParams
 from crane_env.rendering import LOAD_COLOR, CraneRenderer, RenderFrame, demo_frame
 
 W, H = 600, 400
@@ -237,3 +238,133 @@ def test_render_speed(renderer):
         renderer.render(f)
     per_frame = (time.perf_counter() - t0) / len(frames)
     print(f"\nrender: {per_frame * 1e3:.2f} ms per {W}x{H} frame")
+
+
+# a crane three times the default's size: 60 m boom on a 10 m high foot, 60 m of rope
+BIG_CRANE = CraneParams(boom_foot_height=10.0, telescope_limits=(8.0, 60.0), winch_limits=(1.0, 60.0))
+LOAD_BOX = (3.5, 1.5, 2.0)
+
+
+def hanging_frame(crane: CraneParams, slew: float, boom: float, luff: float, rope: float) -> RenderFrame:
+    """The crane at pose (slew, boom, luff from the vertical, rope), its load hanging straight down
+    (P 1 m above C on the box's top face)."""
+    foot = np.array(
+        [
+            -crane.boom_foot_offset * math.cos(slew),
+            -crane.boom_foot_offset * math.sin(slew),
+            crane.boom_foot_height,
+        ]
+    )
+    tip = foot + boom * np.array(
+        [math.sin(luff) * math.cos(slew), math.sin(luff) * math.sin(slew), math.cos(luff)]
+    )
+    attachment = tip - np.array([0.0, 0.0, rope])
+    return RenderFrame(
+        slew=slew,
+        boom_foot=foot,
+        tip=tip,
+        boom_length=boom,
+        attachment=attachment,
+        com=attachment - np.array([0.0, 0.0, 1.0]),
+        rotation=rot_z(0.3),
+        box_size=LOAD_BOX,
+        target=np.array([20.0, -10.0, 1.0]),
+        wind=np.array([8.0, 3.0, 0.0]),
+        sway_deg=0.0,
+        time=1.0,
+    )
+
+
+def extreme_frames(crane: CraneParams) -> list[RenderFrame]:
+    """Boom fully extended at its luff limits and between, all the way round, each with the load on the
+    longest rope that keeps the box off the ground."""
+    frames = []
+    lo, hi = crane.luff_limits
+    for slew in np.linspace(0.0, 2 * math.pi, 16, endpoint=False):
+        for luff in (lo, 0.5 * (lo + hi), hi):
+            boom = crane.telescope_limits[1]
+            tip_z = crane.boom_foot_height + boom * math.cos(luff)
+            rope = min(crane.winch_limits[1], tip_z - 1.0 - LOAD_BOX[2] / 2 - 0.05)
+            frames.append(hanging_frame(crane, float(slew), boom, luff, rope))
+    return frames
+
+
+def extreme_points(frames: list[RenderFrame]) -> np.ndarray:
+    """The boom tips and the 8 corners of every load."""
+    half = np.asarray(LOAD_BOX) / 2
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    pts = [f.tip for f in frames]
+    for f in frames:
+        pts.extend(f.com + corners @ f.rotation.T)
+    return np.array(pts)
+
+
+def in_picture(renderer: CraneRenderer, points: np.ndarray) -> np.ndarray:
+    xy = renderer.project(points)
+    return (xy[:, 0] >= 0) & (xy[:, 0] < renderer.width) & (xy[:, 1] >= 0) & (xy[:, 1] < renderer.height)
+
+
+def test_camera_is_framed_from_the_crane_parameters() -> None:
+    """A 60 m boom on a 10 m foot: the tip at full extension and the load on the longest rope stay in
+    the picture at every slew and luff; the default crane's fixed framing loses them."""
+    frames = extreme_frames(BIG_CRANE)
+    pts = extreme_points(frames)
+    big = CraneRenderer(W, H, crane=BIG_CRANE)
+    default = CraneRenderer(W, H)
+    try:
+        assert in_picture(big, pts).all()
+        assert not in_picture(default, pts).all()  # not vacuous: the default framing is too tight
+        # the load is drawn where it projects, in the picture
+        for f in (frames[1], frames[26]):
+            img = big.render(f)
+            x, y = np.round(big.project(f.com)[0]).astype(int)
+            assert load_pixels(img)[y - 1 : y + 2, x - 1 : x + 2].mean() > 0.5
+        # and the crane fills the picture about as the default crane fills it: framed, not just shrunk
+        span_big = np.ptp(big.project(pts), axis=0)
+        span_default = np.ptp(default.project(extreme_points(extreme_frames(CraneParams()))), axis=0)
+        np.testing.assert_allclose(span_big, span_default, rtol=0.15)
+    finally:
+        big.close()
+        default.close()
+
+
+def test_default_crane_framing_is_unchanged() -> None:
+    """The default crane, given or not, is framed exactly as the fixed camera framed it before it was
+    derived from the parameters (pixel coordinates of that camera)."""
+    pts = np.array([[0, 0, 0], [22, 0, 0], [0, -22, 0], [0, 0, 20], [15, 0, 15], [-10, 10, 5]], dtype=float)
+    before = np.array(
+        [
+            [300.078, 262.457],
+            [504.408, 328.666],
+            [133.455, 350.907],
+            [300.078, 61.126],
+            [441.187, 144.649],
+            [284.266, 167.158],
+        ]
+    )
+    for r in (CraneRenderer(W, H), CraneRenderer(W, H, crane=CraneParams())):
+        np.testing.assert_allclose(r.project(pts), before, atol=1e-3)
+        assert r.base_section == 8.0
+        r.close()
+    assert in_picture(CraneRenderer(W, H), extreme_points(extreme_frames(CraneParams()))).all()
+
+
+def test_working_envelope_bounds_every_reachable_tip_and_load() -> None:
+    from crane_env.rendering import working_envelope
+
+    for crane in (
+        CraneParams(),
+        BIG_CRANE,
+        CraneParams(boom_foot_offset=3.0, winch_limits=(1.0, 4.0), start_pose=(0.0, 10.0, 1.0, 3.0)),
+    ):
+        env = working_envelope(crane)
+        for f in extreme_frames(crane):
+            for p in extreme_points([f]):
+                assert 0.0 <= p[2] <= env.height
+                assert math.hypot(p[0], p[1]) <= env.radius_at(float(p[2])) + 1e-9
+    assert working_envelope(CraneParams()).size == 23.0
+    assert working_envelope(BIG_CRANE, radius=40.0, height=50.0).size == 50.0
+    with pytest.raises(ValueError, match="scene_radius"):
+        CraneRenderer(W, H, scene_radius=-1.0)
+    with pytest.raises(ValueError, match="camera_distance"):
+        CraneRenderer(W, H, camera_distance=0.0)
