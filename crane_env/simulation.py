@@ -220,10 +220,11 @@ def plan_open_loop(
     """
     load = LoadParams() if load is None else load
     crane = CraneParams() if crane is None else crane
+    # ValueError, not TypeError: every invalid argument raises ValueError naming it (documented)
     if not isinstance(load, LoadParams):
-        raise ValueError(f"load: expected LoadParams, got {type(load).__name__}")
+        raise ValueError(f"load: expected LoadParams, got {type(load).__name__}")  # noqa: TRY004
     if not isinstance(crane, CraneParams):
-        raise ValueError(f"crane: expected CraneParams, got {type(crane).__name__}")
+        raise ValueError(f"crane: expected CraneParams, got {type(crane).__name__}")  # noqa: TRY004
     dt = crane.control_period
     n = _whole_periods(duration, dt, "duration")
     if not (math.isfinite(wind_speed) and wind_speed >= 0):
@@ -348,7 +349,7 @@ def simulate(
         if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"{name}: must be > 0, got {tol!r}")
 
-    n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
+    n_samples = math.floor(duration / sample_dt + 1e-9) + 1
     sample_times = np.arange(n_samples) * sample_dt
     if method in _DEFAULT_SUBSTEPS:
         stride = _whole_periods(sample_dt, dt, "sample_dt")

@@ -17,6 +17,7 @@ Failure codes returned by all three: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope ten
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -345,6 +346,40 @@ def _segments(qdd: np.ndarray, winds: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), ends.tolist()))
 
 
+def _segment_functions(
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    a: np.ndarray,
+    w: np.ndarray,
+    model: np.ndarray,
+    dy: np.ndarray,
+    aux: np.ndarray,
+) -> tuple[
+    Callable[[float, np.ndarray], np.ndarray],
+    Callable[[float, np.ndarray], float],
+    Callable[[float, np.ndarray], float],
+]:
+    """The right-hand side and the two terminal events (slack rope, sway limit) of one smooth segment
+    for :func:`scipy.integrate.solve_ivp`; ``dy`` and ``aux`` are scratch."""
+
+    def f(tau: float, yy: np.ndarray) -> np.ndarray:
+        rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
+        return dy.copy()
+
+    def slack(tau: float, yy: np.ndarray) -> float:
+        rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
+        return aux[AUX_TENSION]
+
+    def sway_limit(tau: float, yy: np.ndarray) -> float:
+        rho, _ = joint_at(tau, q0[3], qd0[3], a[3])
+        return sway_margin(yy, rho)
+
+    for event in (slack, sway_limit):
+        event.terminal = True  # type: ignore[attr-defined]
+        event.direction = -1  # type: ignore[attr-defined]
+    return f, slack, sway_limit
+
+
 def integrate_accurate(
     y0: np.ndarray,
     q: np.ndarray,
@@ -387,23 +422,9 @@ def integrate_accurate(
         out_y.append(y.copy())
     for start, end in _segments(qdd, winds):
         t0, t1 = start * dt, end * dt
-        q0, qd0, a, w = q[start], qd[start], qdd[start], winds[start]
-
-        def f(tau: float, yy: np.ndarray) -> np.ndarray:
-            rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
-            return dy.copy()
-
-        def slack(tau: float, yy: np.ndarray) -> float:
-            rhs(tau, yy, q0, qd0, a, w, model, dy, aux)
-            return aux[AUX_TENSION]
-
-        def sway_limit(tau: float, yy: np.ndarray) -> float:
-            rho, _ = joint_at(tau, q0[3], qd0[3], a[3])
-            return sway_margin(yy, rho)
-
-        for event in (slack, sway_limit):
-            event.terminal = True  # type: ignore[attr-defined]
-            event.direction = -1  # type: ignore[attr-defined]
+        f, slack, sway_limit = _segment_functions(
+            q[start], qd[start], qdd[start], winds[start], model, dy, aux
+        )
         if events and slack(0.0, y) < 0.0:  # an event needs a crossing: catch a segment starting slack
             return _solution(out_t, out_y, dt, FAIL_SLACK, t0, n_rhs)
         inside = sample_times[(sample_times > t0 + 1e-12) & (sample_times <= t1 + 1e-9)]
