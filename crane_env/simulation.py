@@ -16,7 +16,6 @@ import numpy as np
 from .physics import dynamics as dyn
 from .physics.aerodynamics import effective_area
 from .physics.integrators import (
-    FAIL_NONE,
     FAILURE_NAMES,
     SCHEME_DP5,
     SCHEME_RK4,
@@ -63,7 +62,8 @@ class SimulationResult:
         energy: kinetic + potential energy of the load (J, potential from the ground).
         states: the integrator's state vectors (see :mod:`crane_env.physics.dynamics`).
         failure: None, ``"slack_rope"`` or ``"non_finite"``; on failure the samples stop before it.
-        failure_time: when it failed (s), NaN if it did not.
+        failure_time: when it failed (s), NaN if it did not; a slack rope's is the located event,
+            inside its control period, with every method.
         n_rhs: right-hand-side evaluations.
         method: the integrator used.
     """
@@ -354,11 +354,12 @@ def simulate(
     if method in _DEFAULT_SUBSTEPS:
         stride = _whole_periods(sample_dt, dt, "sample_dt")
         scheme = SCHEME_DP5 if method == "dp5" else SCHEME_RK4
-        states_all, code, done = rollout_fixed(y0, q, qd, qdd, winds, model, dt, int(substeps), scheme)
+        states_all, code, done, t_fail = rollout_fixed(
+            y0, q, qd, qdd, winds, model, dt, int(substeps), scheme
+        )
         idx = np.arange(0, done + 1, stride)
         times, states = idx * dt, states_all[idx]
         periods = np.maximum(idx - 1, 0)
-        t_fail = (done + 1) * dt if code != FAIL_NONE else math.nan
         # dp5: a fresh first stage per period (the accelerations and wind jump there), then six per step
         n_rhs = (4 * int(substeps) if method == "rk4" else 6 * int(substeps) + 1) * done
     else:

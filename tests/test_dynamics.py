@@ -12,7 +12,13 @@ from hypothesis import strategies as st
 import crane_env
 from crane_env import CraneParams, LoadParams, paper_cycle, simulate
 from crane_env.physics.dynamics import AUX_SIZE, AUX_TENSION, STATE_SIZE, rhs
-from crane_env.physics.integrators import FAIL_SLACK, integrate_accurate, rk4_period
+from crane_env.physics.integrators import (
+    DP5_SCRATCH_ROWS,
+    FAIL_SLACK,
+    dp5_period,
+    integrate_accurate,
+    rk4_period,
+)
 from crane_env.physics.params import pack_model
 from crane_env.physics.rotation import bryant_to_matrix
 
@@ -257,6 +263,109 @@ def test_slack_rope_is_detected_by_both_integrators() -> None:
     # in normal operation the rope stays taut
     res = simulate(paper_cycle(), duration=90.0, wind_speed=20.0, method="rk4")
     assert res.failure is None and res.tension.min() > 0.5 * LoadParams().mass * G
+
+
+def _lifted_spinning_box(lift: float, attach_height: float = 0.0, swing: bool = False):
+    """The slack-rope case above with the upright box's lift a fraction ``lift`` of its weight; with
+    ``swing`` also the paper's spatial pendulum motion (no analytic slack time then)."""
+    load = LoadParams(attach_height=attach_height)
+    model = pack_model(load, CRANE, relative_wind=False)
+    lift_upright = 0.5 * CRANE.air_density * load.drag_coefficient * load.length * load.width
+    wind = np.array([0.0, 0.0, math.sqrt(lift * load.mass * G / lift_upright)])
+    if swing:
+        case = crane_env.PAPER_PENDULUMS["spatial"]
+        y = crane_env.simulation.initial_state(
+            load, CRANE, offset=case.offset, velocity=case.velocity, omega=(1.0, 0.0, 0.0)
+        )
+        wind[:2] = (3.0, 1.0)
+    else:
+        y = np.zeros(STATE_SIZE)
+        y[4] = 1.0
+        y[8] = 1.0
+    return load, model, wind, y
+
+
+def _accurate_slack(y, model, wind, n):
+    """The accurate solver's slack time, and its state there (integrated on through the event)."""
+    zeros, starts = np.zeros((n, 4)), np.tile(START, (n + 1, 1))
+    winds = np.tile(wind, (n, 1))
+    sol = integrate_accurate(y, starts, zeros, zeros, winds, model, 0.1, np.arange(n + 1) * 0.1)
+    assert sol.failure == FAIL_SLACK
+    at = integrate_accurate(
+        y, starts, zeros, zeros, winds, model, 0.1, np.array([sol.failure_time]), events=False
+    )
+    return sol.failure_time, at.states[0]
+
+
+def _fixed_step_slack(scheme: str, n_sub: int, y, model, wind, n):
+    """Periods of the fixed-step scheme until it fails, then its slack event: (time, state, aux, code)."""
+    from crane_env.physics.integrators import dp5_slack_event, rk4_slack_event
+
+    period, event = (dp5_period, dp5_slack_event) if scheme == "dp5" else (rk4_period, rk4_slack_event)
+    k, aux, reached = np.empty((DP5_SCRATCH_ROWS, STATE_SIZE)), np.empty(AUX_SIZE), np.empty(1)
+    yy = y.copy()
+    still = np.zeros(4)
+    for p in range(n):
+        code = period(yy, START, still, still, wind, model, 0.1, n_sub, k, aux, reached)
+        if code:
+            end = reached[0]
+            assert code == FAIL_SLACK and np.all(np.isfinite(yy))
+            t = event(yy, end, START, still, still, wind, model, 0.1, n_sub, k, aux)
+            assert end - 0.1 / n_sub - 1e-12 <= t <= end  # inside the step that saw it
+            return p * 0.1 + t, yy, aux, code
+        assert reached[0] == 0.1
+    raise AssertionError("no slack rope")
+
+
+@pytest.mark.parametrize("scheme", ["dp5", "rk4"])
+@pytest.mark.parametrize("n_sub", [1, 2])
+@pytest.mark.parametrize("lift", [0.9, 0.65])
+def test_fixed_steps_find_the_slack_event_inside_the_period(scheme, n_sub, lift) -> None:
+    """The slack rope of the spinning box happens inside a control period, at γ(t) = t where
+    b·cos γ + c·sin γ first exceeds b/lift (γ = 0.0862 s for 90 % lift, 0.5325 s for 65 %). A fixed
+    step that sees it goes back and finds it: at the analytic and the accurate time to well under
+    1 ms (seen: 3e-8 s at worst), with the state within 1e-6 of the accurate solver's there, instead
+    of integrating on to the end of the period (the state 0.01–0.1 s later)."""
+    load, model, wind, y = _lifted_spinning_box(lift)
+    b, c = load.width, load.height
+    t_analytic = math.atan2(c, b) - math.acos(b / lift / math.hypot(b, c))
+    t_acc, y_acc = _accurate_slack(y, model, wind, 10)
+    assert t_acc == pytest.approx(t_analytic, abs=1e-6)
+    t, y_event, aux, _ = _fixed_step_slack(scheme, n_sub, y, model, wind, 10)
+    assert abs(t - t_analytic) < 1e-3 and abs(t - t_acc) < 1e-5
+    assert np.linalg.norm(y_event - y_acc) < 1e-6
+    assert int(t / 0.1) == int(t_analytic / 0.1) and t < (int(t / 0.1) + 1) * 0.1 - 1e-3  # not the end
+    # left on the slack side, just: the tension in aux is that of the state at the event
+    assert -1e-3 * load.mass * G < aux[AUX_TENSION] < 0.0
+
+
+@pytest.mark.parametrize("scheme", ["dp5", "rk4"])
+def test_fixed_steps_find_the_slack_event_of_a_swinging_box(scheme) -> None:
+    """A swinging, spinning box on its 1 m attachment, lifted by a wind from below: no closed form,
+    the accurate solver's event is the reference (seen: DP5 5e-8 s and 4e-7 in the state, RK4 3e-6 s)."""
+    _, model, wind, y = _lifted_spinning_box(0.9, attach_height=1.0, swing=True)
+    t_acc, y_acc = _accurate_slack(y, model, wind, 20)
+    assert 0.3 < t_acc < 0.4  # inside the fourth period
+    t, y_event, _, _ = _fixed_step_slack(scheme, 1, y, model, wind, 20)
+    assert abs(t - t_acc) < 1e-3
+    assert np.linalg.norm(y_event - y_acc) < (1e-5 if scheme == "dp5" else 1e-4)
+
+
+def test_simulate_reports_the_slack_time_of_the_fixed_steps() -> None:
+    """A winch paying out faster than free fall from t = 1 s slackens the rope at once: every method
+    reports 1.0 s (the fixed steps used to report the end of the failing period, 1.1 s)."""
+    crane = CraneParams(max_speeds=(0.18, 0.18, 0.036, 10.0), ramp_time=0.05)
+    controls = np.zeros((20, 4))
+    controls[10:, 3] = 1.0  # pay out: the rope lengthens at up to 100 m/s²
+    times = {}
+    for method in ("accurate", "dp5", "rk4"):
+        with pytest.warns(RuntimeWarning, match="slack_rope"):
+            res = simulate(controls, duration=2.0, crane=crane, method=method)
+        assert res.failure == "slack_rope" and res.t[-1] == pytest.approx(1.0)
+        times[method] = res.failure_time
+    assert times["dp5"] == pytest.approx(times["accurate"], abs=1e-9)
+    assert times["rk4"] == pytest.approx(times["accurate"], abs=1e-9)
+    assert times["accurate"] == pytest.approx(1.0)
 
 
 def test_a_rope_swung_near_the_horizontal_stops_the_run() -> None:

@@ -83,3 +83,41 @@ def test_rk4_is_bitwise_reproducible() -> None:
     a = simulate(paper_cycle(), duration=30.0, wind_speed=15.0, wind_direction=1.0, method="rk4")
     b = simulate(paper_cycle(), duration=30.0, wind_speed=15.0, wind_direction=1.0, method="rk4")
     assert np.array_equal(a.states, b.states)
+
+
+def test_t_reached_is_optional_and_leaves_the_normal_path_unchanged() -> None:
+    """The optional ``t_reached`` output says how far a period got and changes nothing else (the
+    slack event search is a separate call, off the normal path)."""
+    from crane_env.physics.dynamics import AUX_SIZE, STATE_SIZE
+    from crane_env.physics.integrators import DP5_SCRATCH_ROWS, dp5_period, rk4_period
+    from crane_env.simulation import plan_open_loop
+
+    plan = plan_open_loop(paper_cycle(), duration=30.0, wind_speed=15.0, wind_direction=0.5)
+    for period, n_sub in ((dp5_period, 1), (dp5_period, 2), (rk4_period, 2)):
+        ya, yb = plan.y0.copy(), plan.y0.copy()
+        ka, kb = np.zeros((DP5_SCRATCH_ROWS, STATE_SIZE)), np.zeros((DP5_SCRATCH_ROWS, STATE_SIZE))
+        aa, ab, reached = np.zeros(AUX_SIZE), np.zeros(AUX_SIZE), np.zeros(1)
+        for p in range(120):
+            args = (plan.q[p], plan.qd[p], plan.qdd[p], plan.winds[p], plan.model, plan.dt, n_sub)
+            assert period(ya, *args, ka, aa) == 0
+            assert period(yb, *args, kb, ab, reached) == 0
+            assert reached[0] == plan.dt
+        np.testing.assert_array_equal(ya, yb)
+        np.testing.assert_array_equal(aa, ab)
+
+
+def test_the_env_step_still_ends_on_a_slack_rope_with_a_finite_state() -> None:
+    """A winch that pays out faster than free fall slackens the rope in the first period: the env's
+    step (dp5_period inside) terminates with ``"slack_rope"`` and finite observation and info."""
+    from crane_env import CraneParams
+    from crane_env.envs import CraneWindEnv
+
+    crane = CraneParams(max_speeds=(0.18, 0.18, 0.036, 10.0), ramp_time=0.05)
+    env = CraneWindEnv(crane=crane, wind_speed=0.0)
+    env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.array([0.0, 0.0, 0.0, 1.0], np.float32))
+    assert terminated and not truncated and info["failure"] == "slack_rope"
+    assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+    arrays = [v for v in info.values() if isinstance(v, np.ndarray)]
+    assert arrays and all(np.all(np.isfinite(v)) for v in arrays)
+    env.close()

@@ -12,6 +12,14 @@
 Failure codes returned by all three: ``FAIL_NONE``, ``FAIL_SLACK`` (the rope tension went negative),
 ``FAIL_NONFINITE`` (the state stopped being finite), ``FAIL_SWAY_LIMIT`` (the rope swung past
 ``dynamics.MAX_MODEL_SWAY``, near the horizontal, where the minimal coordinates are singular).
+
+A slack rope is an event inside a step: the fixed-step period functions stop at the first (sub-)step
+that saw a negative tension, at a stage or at its end, and return ``FAIL_SLACK`` with the state at
+that step's end (their optional ``t_reached`` output says when). The caller's failure path then calls
+:func:`dp5_slack_event` or :func:`rk4_slack_event`, which undo that step and locate the crossing
+inside it, leaving the state there as the accurate solver's terminal event does. The search is a
+separate function, not a branch of the period functions, because any code on their failure branches
+stops numba pruning the reference counts of their scratch rows, which costs a third of a period.
 """
 
 from __future__ import annotations
@@ -46,10 +54,12 @@ __all__ = [
     "FAIL_SWAY_LIMIT",
     "AccurateSolution",
     "dp5_period",
+    "dp5_slack_event",
     "evaluate_samples",
     "integrate_accurate",
     "plan_joint_trajectory",
     "rk4_period",
+    "rk4_slack_event",
     "rollout_fixed",
     "rollout_rk4",
 ]
@@ -64,6 +74,9 @@ FAILURE_NAMES = {
     FAIL_NONFINITE: "non_finite",
     FAIL_SWAY_LIMIT: "sway_limit",
 }
+
+SCHEME_RK4 = 0
+SCHEME_DP5 = 1
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
@@ -112,6 +125,7 @@ def rk4_period(
     n_sub: int,
     k: np.ndarray,
     aux: np.ndarray,
+    t_reached: np.ndarray | None = None,
 ) -> int:
     """Advance ``y`` in place over one control period of length ``dt`` with ``n_sub`` RK4 sub-steps.
 
@@ -121,14 +135,17 @@ def rk4_period(
         wind: wind velocity at the load (m/s), held over the period.
         model: packed parameters.
         k: scratch (5, ``STATE_SIZE``); aux: scratch (``AUX_SIZE``).
+        t_reached: optional output (1,): the time since the period's start (s) that ``y`` is at on
+            return: ``dt``, or the end of the sub-step that failed.
 
     Returns:
-        a failure code (``FAIL_*``). On failure ``y`` holds the last sub-step's result.
+        a failure code (``FAIL_*``). On failure the period stops at the first sub-step that failed
+        and ``y`` holds its result; ``k`` holds its stages, so that on ``FAIL_SLACK``
+        :func:`rk4_slack_event` can locate the event inside it.
     """
     h = dt / n_sub
     k1, k2, k3, k4, yt = k[0], k[1], k[2], k[3], k[4]
     n = y.shape[0]
-    failure = FAIL_NONE
     for j in range(n_sub):
         tau = j * h
         rhs_inline(tau, y, q0, qd0, qdd, wind, model, k1, aux)
@@ -150,16 +167,24 @@ def rk4_period(
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             finite = finite and math.isfinite(y[i])
         if not finite or not math.isfinite(lam_min):
+            if t_reached is not None:
+                t_reached[0] = tau + h
             return FAIL_NONFINITE
         norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
         for i in range(4, 8):
             y[i] /= norm
-        if lam_min < 0.0 and failure == FAIL_NONE:
-            failure = FAIL_SLACK
         rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
         if sway_margin(y, rho) < 0.0:
+            if t_reached is not None:
+                t_reached[0] = tau + h
             return FAIL_SWAY_LIMIT
-    return failure
+        if lam_min < 0.0:
+            if t_reached is not None:
+                t_reached[0] = tau + h
+            return FAIL_SLACK
+    if t_reached is not None:
+        t_reached[0] = dt
+    return FAIL_NONE
 
 
 # Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, Solving ODEs I, table 5.2), used at fixed steps
@@ -180,6 +205,172 @@ _C2, _C3, _C4, _C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
 #: Rows of the stage scratch that :func:`dp5_period` needs (seven stages and a trial state).
 DP5_SCRATCH_ROWS = 8
 
+#: A slack rope is located inside a step to this fraction of the step length.
+_EVENT_RTOL = 1e-6
+_EVENT_MAX_ITER = 60
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _trial_step(
+    scheme: int,
+    y0: np.ndarray,
+    tau0: float,
+    s: float,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    k: np.ndarray,
+    aux: np.ndarray,
+) -> float:
+    """One RK4 or DP5 step of length ``s`` (s) from the state ``y0`` at ``tau0``, whose derivative is in
+    ``k[0]``; returns the tension (N) at the step's end state.
+
+    The end state goes to the scheme's trial row (``k[4]`` for RK4, ``k[7]`` for DP5) and its
+    derivative to ``k[1]`` (RK4) or ``k[6]`` (DP5, as :func:`dp5_period` leaves it); ``aux`` holds the
+    right-hand side's outputs there. ``y0`` and ``k[0]`` are not touched.
+    """
+    n = y0.shape[0]
+    k1 = k[0]
+    if scheme == SCHEME_DP5:
+        k2, k3, k4, k5, k6, end, d_end = k[1], k[2], k[3], k[4], k[5], k[7], k[6]
+        for i in range(n):
+            end[i] = y0[i] + s * _A21 * k1[i]
+        rhs(tau0 + _C2 * s, end, q0, qd0, qdd, wind, model, k2, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * (_A31 * k1[i] + _A32 * k2[i])
+        rhs(tau0 + _C3 * s, end, q0, qd0, qdd, wind, model, k3, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+        rhs(tau0 + _C4 * s, end, q0, qd0, qdd, wind, model, k4, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        rhs(tau0 + _C5 * s, end, q0, qd0, qdd, wind, model, k5, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+        rhs(tau0 + s, end, q0, qd0, qdd, wind, model, k6, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+    else:
+        k2, k3, k4, end, d_end = k[1], k[2], k[3], k[4], k[1]
+        for i in range(n):
+            end[i] = y0[i] + 0.5 * s * k1[i]
+        rhs(tau0 + 0.5 * s, end, q0, qd0, qdd, wind, model, k2, aux)
+        for i in range(n):
+            end[i] = y0[i] + 0.5 * s * k2[i]
+        rhs(tau0 + 0.5 * s, end, q0, qd0, qdd, wind, model, k3, aux)
+        for i in range(n):
+            end[i] = y0[i] + s * k3[i]
+        rhs(tau0 + s, end, q0, qd0, qdd, wind, model, k4, aux)
+        for i in range(n):
+            end[i] = y0[i] + s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    norm = math.sqrt(end[4] * end[4] + end[5] * end[5] + end[6] * end[6] + end[7] * end[7])
+    for i in range(4, 8):
+        end[i] /= norm
+    rhs(tau0 + s, end, q0, qd0, qdd, wind, model, d_end, aux)
+    return aux[AUX_TENSION]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _undo_step(scheme: int, y: np.ndarray, h: float, k: np.ndarray) -> None:
+    """Take ``y`` back over the step of length ``h`` that just ended there, from its stages in ``k``.
+
+    The step added ``h·Σ bᵢ kᵢ`` and divided the quaternion by the norm it then had; as the quaternion
+    was a unit one before, that norm is the positive root of ``|norm·u − d|² = 1`` (u: the quaternion
+    now, d: its increment), so the start is recovered to rounding without having been saved.
+    """
+    n = y.shape[0]
+    d = k[7] if scheme == SCHEME_DP5 else k[4]  # the trial-state row, free here
+    for i in range(n):
+        if scheme == SCHEME_DP5:
+            d[i] = h * (_B1 * k[0, i] + _B3 * k[2, i] + _B4 * k[3, i] + _B5 * k[4, i] + _B6 * k[5, i])
+        else:
+            d[i] = h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    ud = y[4] * d[4] + y[5] * d[5] + y[6] * d[6] + y[7] * d[7]
+    dd = d[4] * d[4] + d[5] * d[5] + d[6] * d[6] + d[7] * d[7]
+    norm = ud + math.sqrt(ud * ud - dd + 1.0)
+    for i in range(4, 8):
+        y[i] *= norm
+    for i in range(n):
+        y[i] -= d[i]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _locate_slack(
+    scheme: int,
+    y: np.ndarray,
+    tau0: float,
+    h: float,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    k: np.ndarray,
+    aux: np.ndarray,
+) -> float:
+    """Where in the step ``[tau0, tau0 + h]`` that ended at ``y`` the rope went slack; ``y`` is left there.
+
+    For :func:`dp5_slack_event` and :func:`rk4_slack_event`, after a step from ``tau0`` saw a negative
+    tension (at a stage or at its end) and stopped. ``y`` is first taken back to the step's start
+    from the stages still in ``k`` (:func:`_undo_step`). With g(s) the tension at the end of one step
+    of length s from there (:func:`_trial_step`): if g(0) < 0 the event is at ``tau0``; else the
+    first sign change is bracketed by [0, h] (or, when only an inner stage was negative and
+    g(h) >= 0, by the first negative g on a grid of eighths of h) and narrowed to ``_EVENT_RTOL·h`` by
+    the Illinois variant of regula falsi, typically in 5–10 trial steps. ``y`` is left at the slack
+    end of the bracket (tension just below zero), ``aux`` and the derivative rows as
+    :func:`_trial_step` leaves them at that state. If no trial step shows a negative tension (a dip
+    seen by an inner stage only, shorter than an eighth of the step), ``y`` is left where the tension
+    was lowest.
+
+    Returns:
+        the time since the period's start (s) that ``y`` is left at.
+    """
+    _undo_step(scheme, y, h, k)
+    rhs(tau0, y, q0, qd0, qdd, wind, model, k[0], aux)
+    g_lo = aux[AUX_TENSION]
+    s_fail = 0.0
+    if g_lo >= 0.0:
+        lo, hi = 0.0, h
+        g_hi = _trial_step(scheme, y, tau0, h, q0, qd0, qdd, wind, model, k, aux)
+        if not g_hi < 0.0:
+            s_fail, g_min = h, g_hi
+            for m in range(1, 8):
+                s = m * h / 8.0
+                g = _trial_step(scheme, y, tau0, s, q0, qd0, qdd, wind, model, k, aux)
+                if g < 0.0:
+                    hi, g_hi = s, g
+                    break
+                lo, g_lo = s, g
+                if g < g_min:
+                    s_fail, g_min = s, g
+        if g_hi < 0.0:
+            side = 0
+            for _ in range(_EVENT_MAX_ITER):
+                if hi - lo <= _EVENT_RTOL * h:
+                    break
+                s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+                if not lo < s < hi:
+                    s = 0.5 * (lo + hi)
+                g = _trial_step(scheme, y, tau0, s, q0, qd0, qdd, wind, model, k, aux)
+                if g < 0.0:
+                    hi, g_hi = s, g
+                    if side < 0:  # the same end kept twice: halve its value (Illinois)
+                        g_lo *= 0.5
+                    side = -1
+                else:
+                    lo, g_lo = s, g
+                    if side > 0:
+                        g_hi *= 0.5
+                    side = 1
+            s_fail = hi
+    _trial_step(scheme, y, tau0, s_fail, q0, qd0, qdd, wind, model, k, aux)
+    end = k[7] if scheme == SCHEME_DP5 else k[4]
+    for i in range(y.shape[0]):
+        y[i] = end[i]
+    return tau0 + s_fail
+
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def dp5_period(
@@ -193,6 +384,7 @@ def dp5_period(
     n_sub: int,
     k: np.ndarray,
     aux: np.ndarray,
+    t_reached: np.ndarray | None = None,
 ) -> int:
     """Advance ``y`` in place over one control period with ``n_sub`` fixed Dormand–Prince 5 steps.
 
@@ -205,12 +397,14 @@ def dp5_period(
     Args: as :func:`rk4_period`, with ``k`` of shape (``DP5_SCRATCH_ROWS``, ``STATE_SIZE``).
 
     Returns:
-        a failure code (``FAIL_*``). On failure ``y`` holds the last step's result.
+        a failure code (``FAIL_*``). On failure the period stops at the first step that failed and
+        ``y`` holds its result; ``k[0:6]`` hold its stages, so that on ``FAIL_SLACK`` (after the end
+        evaluation: ``aux`` and ``k[6]`` are at ``y``) :func:`dp5_slack_event` can locate the event
+        inside it.
     """
     h = dt / n_sub
     k1, k2, k3, k4, k5, k6, k7, yt = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7]
     n = y.shape[0]
-    failure = FAIL_NONE
     rhs_inline(0.0, y, q0, qd0, qdd, wind, model, k1, aux)
     lam_min = aux[AUX_TENSION]
     for j in range(n_sub):
@@ -244,24 +438,78 @@ def dp5_period(
             y[i] += h * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
             finite = finite and math.isfinite(y[i])
         if not finite or not math.isfinite(lam_min):
+            if t_reached is not None:
+                t_reached[0] = tau + h
             return FAIL_NONFINITE
         norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
         for i in range(4, 8):
             y[i] /= norm
         rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
         if sway_margin(y, rho) < 0.0:
+            if t_reached is not None:
+                t_reached[0] = tau + h
             return FAIL_SWAY_LIMIT
         rhs_inline(tau + h, y, q0, qd0, qdd, wind, model, k7, aux)  # at the new state: FSAL and the caller's
         lam_min = min(lam_min, aux[AUX_TENSION])
         if not math.isfinite(lam_min):
+            if t_reached is not None:
+                t_reached[0] = tau + h
             return FAIL_NONFINITE
-        if lam_min < 0.0 and failure == FAIL_NONE:
-            failure = FAIL_SLACK
-    return failure
+        if lam_min < 0.0:
+            if t_reached is not None:
+                t_reached[0] = tau + h
+            return FAIL_SLACK
+    if t_reached is not None:
+        t_reached[0] = dt
+    return FAIL_NONE
 
 
-SCHEME_RK4 = 0
-SCHEME_DP5 = 1
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def dp5_slack_event(
+    y: np.ndarray,
+    t_end: float,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
+    k: np.ndarray,
+    aux: np.ndarray,
+) -> float:
+    """Move ``y`` back from the end of the step where :func:`dp5_period` found a slack rope to the
+    slack event inside that step.
+
+    Call it only right after :func:`dp5_period` returned ``FAIL_SLACK``, with the same arguments and
+    ``t_end`` = its ``t_reached[0]`` (``dt`` when ``n_sub`` = 1). It costs a few dozen right-hand sides.
+
+    Returns:
+        the event time since the period's start (s), to ``1e-6·dt/n_sub``. ``y`` is left there, on the
+        slack side (the tension in ``aux`` just below zero), with ``aux`` and ``k[6]`` at that state
+        as :func:`dp5_period` leaves them after a period. See :func:`_locate_slack`.
+    """
+    h = dt / n_sub
+    return _locate_slack(SCHEME_DP5, y, t_end - h, h, q0, qd0, qdd, wind, model, k, aux)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def rk4_slack_event(
+    y: np.ndarray,
+    t_end: float,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+    wind: np.ndarray,
+    model: np.ndarray,
+    dt: float,
+    n_sub: int,
+    k: np.ndarray,
+    aux: np.ndarray,
+) -> float:
+    """:func:`dp5_slack_event` for :func:`rk4_period`; ``aux`` is left at the event's state."""
+    h = dt / n_sub
+    return _locate_slack(SCHEME_RK4, y, t_end - h, h, q0, qd0, qdd, wind, model, k, aux)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
@@ -275,7 +523,7 @@ def rollout_fixed(
     dt: float,
     n_sub: int,
     scheme: int,
-) -> tuple[np.ndarray, int, int]:
+) -> tuple[np.ndarray, int, int, float]:
     """Integrate a planned joint trajectory period by period with :func:`rk4_period`
     (``scheme`` = ``SCHEME_RK4``) or :func:`dp5_period` (``SCHEME_DP5``).
 
@@ -284,7 +532,8 @@ def rollout_fixed(
 
     Returns:
         ``states`` (N+1, STATE_SIZE) at the period ends (rows after a failure are NaN), the failure
-        code and the number of periods completed.
+        code, the number of periods completed and the failure time (s; NaN if none): for a slack
+        rope the located event, else the end of the sub-step that failed.
     """
     n = qdd.shape[0]
     states = np.full((n + 1, STATE_SIZE), np.nan)
@@ -292,15 +541,21 @@ def rollout_fixed(
     states[0] = y
     k = np.empty((DP5_SCRATCH_ROWS, STATE_SIZE))
     aux = np.empty(AUX_SIZE)
+    t_reached = np.empty(1)
     for p in range(n):
         if scheme == SCHEME_DP5:
-            code = dp5_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+            code = dp5_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux, t_reached)
         else:
-            code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+            code = rk4_period(y, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux, t_reached)
         if code != FAIL_NONE:
-            return states, code, p
+            t = t_reached[0]
+            if code == FAIL_SLACK and scheme == SCHEME_DP5:
+                t = dp5_slack_event(y, t, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+            elif code == FAIL_SLACK:
+                t = rk4_slack_event(y, t, q[p], qd[p], qdd[p], winds[p], model, dt, n_sub, k, aux)
+            return states, code, p, p * dt + t
         states[p + 1] = y
-    return states, FAIL_NONE, n
+    return states, FAIL_NONE, n, math.nan
 
 
 def rollout_rk4(
@@ -313,8 +568,9 @@ def rollout_rk4(
     dt: float,
     n_sub: int,
 ) -> tuple[np.ndarray, int, int]:
-    """:func:`rollout_fixed` with RK4."""
-    return rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_RK4)
+    """:func:`rollout_fixed` with RK4: its states, failure code and periods completed."""
+    states, code, done, _ = rollout_fixed(y0, q, qd, qdd, winds, model, dt, n_sub, SCHEME_RK4)
+    return states, code, done
 
 
 @dataclass(frozen=True)
