@@ -67,3 +67,19 @@ def test_vector_env_renders_every_sub_environment() -> None:
     frames = venv.render()
     assert len(frames) == 2 and all(f.shape == (400, 600, 3) for f in frames)
     venv.close()
+
+
+def test_the_env_frames_its_own_crane() -> None:
+    """The env hands its crane to the renderer, so a bigger crane is framed on its own envelope."""
+    from crane_env import CraneParams
+    from crane_env.envs import CraneWindEnv
+    from crane_env.rendering import working_envelope
+
+    big = CraneParams(telescope_limits=(10.0, 60.0), boom_foot_height=10.0, winch_limits=(1.0, 40.0))
+    env = CraneWindEnv(crane=big, scenario="pick_and_place", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame is not None and frame.shape == (400, 600, 3)
+    assert env._renderer is not None and env._renderer.envelope == working_envelope(big)
+    assert env._renderer.envelope != working_envelope(CraneParams())
+    env.close()

@@ -340,7 +340,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         from ..rendering import CraneRenderer
 
         if self._renderer is None:
-            self._renderer = CraneRenderer(render_mode=self.render_mode, fps=self.metadata["render_fps"])
+            self._renderer = CraneRenderer(
+                render_mode=self.render_mode, fps=self.metadata["render_fps"], crane=self.options.crane_params
+            )
         return self._renderer.render(render_frame(self._info, self.episode, self.options))
 
     def close(self) -> None:

@@ -245,7 +245,10 @@ class CraneWindVectorEnv(VectorEnv):
         from ..rendering import CraneRenderer
 
         if not self._renderers:
-            self._renderers = [CraneRenderer(render_mode="rgb_array") for _ in range(self.num_envs)]
+            crane = self.options.crane_params
+            self._renderers = [
+                CraneRenderer(render_mode="rgb_array", crane=crane) for _ in range(self.num_envs)
+            ]
         return tuple(
             r.render(render_frame(self._infos[i], self.episode(i), self.options))
             for i, r in enumerate(self._renderers)

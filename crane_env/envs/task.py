@@ -47,7 +47,7 @@ from ..physics.dynamics import (
     rhs,
 )
 from ..physics.failures import FAIL_GROUND, FAIL_NONE, FAIL_NONFINITE, FAIL_SLACK, FAIL_SWAY
-from ..physics.integrators import DP5_SCRATCH_ROWS, dp5_period
+from ..physics.integrators import DP5_SCRATCH_ROWS, dp5_period, dp5_slack_event
 from ..physics.params import M_ATTACH, M_CD, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0, MODEL_SIZE
 from ..physics.prng import normal_pair
 from ..physics.wind import N_STREAMS as N_WIND_STREAMS
@@ -194,6 +194,7 @@ _AUX = SCRATCH.offset("aux")
 _QDD = SCRATCH.offset("qdd")
 _APPLIED = SCRATCH.offset("applied")
 _READINGS = SCRATCH.offset("readings")
+_T_REACHED = SCRATCH.offset("t_reached")
 _WIND = SCRATCH.offset("wind")
 _PHYS = SCRATCH.offset("measurement")
 SCRATCH_LEN = SCRATCH.size
@@ -549,8 +550,26 @@ def step_one(
         int(config[C_N_SUB]),
         k,
         scratch[_AUX : _AUX + AUX_SIZE],
+        scratch[_T_REACHED : _T_REACHED + 1],
     )
-    joints_at(dt, q, qd, qdd, q, qd)
+    t_end = dt
+    if code != FAIL_NONE:  # the integrator stopped early: the joints go as far as the load's state
+        t_end = scratch[_T_REACHED]
+        if code == FAIL_SLACK:  # and a slack rope is located inside the step, not at its end
+            t_end = dp5_slack_event(
+                y,
+                t_end,
+                q,
+                qd,
+                qdd,
+                wind_load,
+                model,
+                dt,
+                int(config[C_N_SUB]),
+                k,
+                scratch[_AUX : _AUX + AUX_SIZE],
+            )
+    joints_at(t_end, q, qd, qdd, q, qd)
     state[S_STEP] = step + 1
     # the wind of the next period: drawn now, from the episode's streams, whatever happened above
     wp = episode[E_WIND : E_WIND + WIND_PARAMS_SIZE]
