@@ -7,6 +7,7 @@ with the actuator model, integrates with the fast RK4 or the accurate DOP853 and
 from __future__ import annotations
 
 import math
+import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -339,8 +340,14 @@ def simulate(
     )
     y0, q, qd, qdd, winds, model, dt = plan.y0, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, plan.dt
     n = qdd.shape[0]
-    if not (isinstance(sample_dt, (int, float)) and math.isfinite(sample_dt) and 0 < sample_dt <= duration):
+    # numpy scalars are numbers too (numbers.Real); bools are not
+    if (
+        isinstance(sample_dt, (bool, np.bool_))
+        or not isinstance(sample_dt, numbers.Real)
+        or not (math.isfinite(sample_dt) and 0 < sample_dt <= duration)
+    ):
         raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
+    sample_dt = float(sample_dt)
     if substeps is None:
         substeps = _DEFAULT_SUBSTEPS.get(method, 1)
     if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):

@@ -161,3 +161,23 @@ def test_the_env_still_pickles_after_an_invalid_start() -> None:
     a = env.step(np.zeros(4, np.float32))
     b = clone.step(np.zeros(4, np.float32))
     assert a[1] == b[1] and a[4]["failure"] == b[4]["failure"]
+
+
+def test_the_sb3_adapter_never_reshapes_actions() -> None:
+    from crane_env.envs.sb3 import CraneWindSB3VecEnv
+
+    venv = CraneWindSB3VecEnv(num_envs=2)
+    venv.reset()
+    with pytest.raises(ValueError, match="^actions"):
+        venv.step(np.zeros(8, np.float32))
+    obs, *_ = venv.step(np.zeros((2, 4), np.float32))
+    assert obs.shape[0] == 2
+
+
+def test_simulate_accepts_numpy_scalars() -> None:
+    from crane_env import simulate
+
+    res = simulate(np.zeros((10, 4)), duration=1.0, sample_dt=np.float32(0.5), method="dp5")
+    assert len(res.t) == 3
+    with pytest.raises(ValueError, match="^sample_dt"):
+        simulate(np.zeros((10, 4)), duration=1.0, sample_dt=True, method="dp5")

@@ -52,7 +52,10 @@ class CraneWindSB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 4)
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 4):  # never reshaped: a flat (8,) is not two actions
+            raise ValueError(f"actions: expected shape ({self.num_envs}, 4), got {a.shape}")
+        self._actions = a
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, terminated, truncated, infos = self.venv.step(self._actions)
