@@ -68,7 +68,7 @@ def _loop_rhs(y, q, qd, qdd, wind, model, dy, aux, n):
 
 
 @njit(cache=True)
-def _loop_measure(state, episode, config, obs, info, scratch, n):
+def _loop_measure(state, episode, config, obs, info, scratch, streams, n):
     acc = 0
     for _ in range(n):
         state[0] += 1e-12
@@ -81,6 +81,7 @@ def _loop_measure(state, episode, config, obs, info, scratch, n):
             obs,
             info,
             scratch,
+            streams,
             True,
         )
     return acc
@@ -134,7 +135,7 @@ def kernel_parts(repeats: int) -> None:
         ),
         (
             "end-of-step measurement",
-            best_ns(_loop_measure, (state.copy(), episode, venv._config, obs, info, scratch), n, repeats),
+            best_ns(_loop_measure, (state.copy(), episode, venv._config, obs, info, scratch, venv._streams[0].copy()), n, repeats),
         ),
         ("wind process, one period", best_ns(_loop_wind, (wp, ws, streams.copy()), n, repeats)),
     ]

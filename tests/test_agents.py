@@ -180,6 +180,34 @@ def test_residual_references_get_the_info_an_evaluation_loop_gives(monkeypatch) 
             np.testing.assert_array_equal(got_action, want_action)
 
 
+def test_residual_references_get_the_info_over_the_native_sb3_adapter(monkeypatch) -> None:
+    """Training runs ResidualVecEnv over CraneWindSB3VecEnv (the native batch): its references get the
+    single env's info too, the reset's first, then each step's, not {}."""
+    from agents.residual import ResidualVecEnv
+    from crane_env.envs.sb3 import CraneWindSB3VecEnv
+
+    real_load = agents.load_agent
+    recorders: list[_Recorder] = []
+
+    def load(name: str) -> _Recorder:
+        recorders.append(_Recorder(real_load(name)))
+        return recorders[-1]
+
+    monkeypatch.setattr(agents, "load_agent", load)
+    venv = CraneWindSB3VecEnv(num_envs=2, max_episode_steps=5)
+    venv.seed(3)
+    residual = ResidualVecEnv(venv, "zv", 0.3)
+    residual.reset()
+    for _ in range(8):
+        residual.step(np.zeros((2, 4), np.float32))
+    single = gym.make("CraneWind-v0", max_episode_steps=5)
+    _, info = single.reset(seed=3)
+    first = recorders[0].calls[0][0]
+    assert first and set(first) >= {"joints", "load_com", "failure"}
+    np.testing.assert_array_equal(first["load_com"], info["load_com"])
+    assert recorders[0].calls[5][0]["time"] == 0.0  # after the autoreset: the new episode's first info
+
+
 # --- a run that cannot act as trained is refused, naming the file -----------------------------------
 @pytest.fixture
 def shipped_copy(tmp_path):
