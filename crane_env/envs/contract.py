@@ -248,6 +248,13 @@ INFO = Layout(
 INFO_MEASUREMENTS_END = INFO.end(INFO_MEASUREMENTS[-1].name)
 
 
+# (key, offset, width) of every measurement and (term, offset) of every reward term, computed once:
+# info_dict runs on every step of the single env, so it does no table lookups of its own
+_INFO_FIELDS = tuple((f.name, INFO.offset(f.name), f.width) for f in INFO_MEASUREMENTS)
+_INFO_TERMS = tuple((t.name, INFO.offset(f"reward_{t.name}")) for t in REWARD_TERMS)
+_INFO_FAILURE = INFO.offset("failure")
+
+
 def info_dict(buffer: np.ndarray, mask: np.ndarray | None = None, copy: bool = True) -> dict[str, Any]:
     """The ``info`` dict of one environment (``buffer`` 1-D) or of a batch (2-D, one row each).
 
@@ -257,33 +264,23 @@ def info_dict(buffer: np.ndarray, mask: np.ndarray | None = None, copy: bool = T
     caller that never writes it again), so later steps never change them.
     """
     b = buffer.copy() if copy else buffer
-    single = b.ndim == 1
-    out: dict[str, Any] = {}
-
-    def put(target: dict[str, Any], key: str, value: Any) -> None:
-        target[key] = value
-        if not single:
-            target["_" + key] = mask
-
-    if not single and mask is None:
-        mask = np.ones(b.shape[0], dtype=bool)
-    scalars = b.tolist() if single else None
-    for f in INFO_MEASUREMENTS:
-        i = INFO.offset(f.name)
-        if f.width == 1:
-            put(out, f.name, scalars[i] if scalars is not None else b[:, i])
-        else:
-            put(out, f.name, b[..., i : i + f.width])
+    if b.ndim == 1:
+        v = b.tolist()
+        out: dict[str, Any] = {name: v[i] if w == 1 else b[i : i + w] for name, i, w in _INFO_FIELDS}
+        out["reward_terms"] = {name: v[i] for name, i in _INFO_TERMS}
+        out["failure"] = failure_name(int(v[_INFO_FAILURE]))
+        return out
+    m = np.ones(b.shape[0], dtype=bool) if mask is None else mask
+    out = {}
+    for name, i, w in _INFO_FIELDS:
+        out[name] = b[:, i] if w == 1 else b[:, i : i + w]
+        out["_" + name] = m
     terms: dict[str, Any] = {}
-    for t in REWARD_TERMS:
-        i = INFO.offset(f"reward_{t.name}")
-        put(terms, t.name, scalars[i] if scalars is not None else b[:, i])
-    put(out, "reward_terms", terms)
-    codes = b[..., INFO.offset("failure")]
-    if single:
-        put(out, "failure", failure_name(int(codes)))
-    else:
-        put(out, "failure", failure_names(codes))
+    for name, i in _INFO_TERMS:
+        terms[name] = b[:, i]
+        terms["_" + name] = m
+    out["reward_terms"], out["_reward_terms"] = terms, m
+    out["failure"], out["_failure"] = failure_names(b[:, _INFO_FAILURE]), m
     return out
 
 
