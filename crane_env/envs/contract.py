@@ -251,6 +251,8 @@ INFO_MEASUREMENTS_END = INFO.end(INFO_MEASUREMENTS[-1].name)
 # (key, offset, width) of every measurement and (term, offset) of every reward term, computed once:
 # info_dict runs on every step of the single env, so it does no table lookups of its own
 _INFO_FIELDS = tuple((f.name, INFO.offset(f.name), f.width) for f in INFO_MEASUREMENTS)
+_INFO_SCALARS = tuple((name, i) for name, i, w in _INFO_FIELDS if w == 1)
+_INFO_VECTORS = tuple((name, slice(i, i + w)) for name, i, w in _INFO_FIELDS if w > 1)
 _INFO_TERMS = tuple((t.name, INFO.offset(f"reward_{t.name}")) for t in REWARD_TERMS)
 _INFO_FAILURE = INFO.offset("failure")
 
@@ -266,7 +268,9 @@ def info_dict(buffer: np.ndarray, mask: np.ndarray | None = None, copy: bool = T
     b = buffer.copy() if copy else buffer
     if b.ndim == 1:
         v = b.tolist()
-        out: dict[str, Any] = {name: v[i] if w == 1 else b[i : i + w] for name, i, w in _INFO_FIELDS}
+        out: dict[str, Any] = {name: v[i] for name, i in _INFO_SCALARS}
+        for name, sl in _INFO_VECTORS:
+            out[name] = b[sl]
         out["reward_terms"] = {name: v[i] for name, i in _INFO_TERMS}
         out["failure"] = failure_name(int(v[_INFO_FAILURE]))
         return out
