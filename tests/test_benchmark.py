@@ -154,7 +154,8 @@ def test_the_command_line_end_to_end(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-2000:]
     for name in ("results.csv", "summary.json", "summary.md", "leaderboard.md", "paper.png", "storm.png"):
         assert (out / name).is_file(), name
-    assert "| direct_zv |" in readme.read_text()
+    assert "| direct_zv |" in readme.read_text() and "--readme" in readme.read_text()
+    assert sorted(f.name for f in (tmp_path / "figs").iterdir()) == ["paper.png", "storm.png", "summary.md"]
     assert "4 episodes" not in res.stdout and "8 episodes" in res.stdout
 
 

@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--readme", type=Path, default=None, help="also replace this README's leaderboard")
+    p.add_argument(
+        "--figures", type=Path, default=None, help="also write the per-track figures and summary.md here"
+    )
     return p
 
 
@@ -78,6 +81,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--out: cannot write to {args.out}: {problem}")
     if args.readme is not None and not args.readme.is_file():
         parser.error(f"--readme: no such file: {args.readme}")
+    if args.figures is not None and (problem := _writable(args.figures)):
+        parser.error(f"--figures: cannot write to {args.figures}: {problem}")
     from .. import load_agent
 
     for name in names:  # fail now, not in a worker after minutes of episodes
@@ -116,9 +121,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     summary = write_outputs(records, args.out, meta)
     if not args.no_plots:
         make_plots(records, summary, args.out)
+    if args.figures is not None:  # the README's copies: the figures and the per-track tables
+        make_plots(records, summary, args.figures)
+        (args.figures / "summary.md").write_text((args.out / "summary.md").read_text())
     board = format_leaderboard(summary)
     if args.readme is not None:
-        update_readme(args.readme, board, command.replace(" --readme " + str(args.readme), ""))
+        update_readme(args.readme, board, command)
     print(board)
     print(f"\n{len(records)} episodes in {wall:.0f} s on {workers} processes; results in {args.out}")
     return 0
