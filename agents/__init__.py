@@ -16,7 +16,7 @@ __all__ = ["AGENT_NAMES", "MODELS_DIR", "Agent", "check_action", "load_agent"]
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 #: Names :func:`load_agent` knows besides paths.
-AGENT_NAMES = ("replay", "zv", "zvd", "direct_zv", "direct_zvd", "ppo", "sac")
+AGENT_NAMES = ("replay", "zv", "zvd", "direct_zv", "direct_zvd", "lqr", "classical", "ppo", "sac")
 
 
 def load_agent(name_or_path: str | Path) -> Agent:
@@ -26,6 +26,9 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"zv"``, ``"zvd"``: the same cycle, every joint command input-shaped for the current sway period;
     * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a
       slow joint trim (the classical reference motion);
+    * ``"lqr"``: closed-loop, gain-scheduled LQR anti-sway control with integral action, wind
+      feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference
+      (:mod:`agents.lqr`); ``"classical"``: the best classical closed-loop controller (the LQR);
     * ``"ppo"``, ``"sac"``: the trained controllers shipped in ``agents/models/``;
     * a path: a run folder of ``train.py`` or a model zip in it.
 
@@ -55,6 +58,12 @@ def load_agent(name_or_path: str | Path) -> Agent:
         from .direct import DirectShapedAgent
 
         return DirectShapedAgent(kind=key.split("_")[1])
+    if key in ("lqr", "classical"):
+        from .lqr import LQRAgent
+
+        agent = LQRAgent()
+        agent.name = key
+        return agent
     if key in ("ppo", "sac"):
         folder = MODELS_DIR / key
         if not folder.exists():

@@ -1,0 +1,110 @@
+"""The classical anti-sway controller (agents.classical_model, agents.lqr): the linear design and the
+reference path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from agents.classical_model import (
+    axis_model,
+    closed_loop_eigenvalues,
+    discrete_axis_model,
+    lqr_gain,
+    plan_reference,
+    sway_omega2,
+)
+from crane_env import CraneParams, LoadParams
+
+CRANE = CraneParams()
+DT = CRANE.control_period
+LOADS = [
+    LoadParams(mass=2000.0, length=5.0, width=2.0, height=2.0, attach_height=1.0, drag_coefficient=1.3),
+    LoadParams(mass=12000.0, length=2.0, width=1.0, height=1.0, attach_height=0.5, drag_coefficient=0.8),
+    LoadParams(),
+    LoadParams(mass=2000.0, length=2.0, width=1.0, height=2.0, attach_height=0.0),
+]
+
+
+def _closed_loop(omega2: float, damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    phi, gamma = discrete_axis_model(omega2, damping, DT)
+    return phi, gamma, lqr_gain(omega2, damping, DT)
+
+
+@pytest.mark.parametrize("load", LOADS)
+def test_closed_loop_is_stable_over_rope_length_and_load(load: LoadParams) -> None:
+    for rho in np.linspace(CRANE.winch_limits[0], CRANE.winch_limits[1], 25):
+        for damping in (0.0, 0.05, 0.3):  # aerodynamic damping b (1/s): calm to a light box in a storm
+            eig = closed_loop_eigenvalues(sway_omega2(float(rho), load), damping, DT)
+            assert np.max(np.abs(eig)) < 1.0 - 1e-4, (rho, damping, eig)
+
+
+def test_converges_on_the_linear_pendulum() -> None:
+    for rho in (1.0, 5.0, 25.0):
+        phi, gamma, k = _closed_loop(sway_omega2(rho, LoadParams()), 0.0)
+        z = np.array([1.0, 0.0, 0.5, 0.2, 0.0])  # 1 m off, swinging
+        for _ in range(int(120 / DT)):
+            z = phi @ z - gamma[:, 0] * (k @ z)
+        assert np.all(np.abs(z) < 1e-3), (rho, z)
+
+
+def test_integral_action_leaves_no_steady_error_in_a_steady_wind() -> None:
+    """A constant force per mass d on the load that the feed-forward does not know (a steady wind):
+    C's position error goes to zero and the rope leans in the wind."""
+    omega2 = sway_omega2(10.0, LoadParams())
+    phi, gamma, k = _closed_loop(omega2, 0.0)
+    a, _ = axis_model(omega2, 0.0)
+    m = np.zeros((6, 6))
+    m[:5, :5] = a
+    m[1, 5] = m[3, 5] = 1.0  # d enters both accelerations, c̈ and s̈
+    w = scipy.linalg.expm(m * DT)[:5, 5]
+    d = 0.8  # m/s²: about 4.7° of lean
+    z = np.zeros(5)
+    for _ in range(int(300 / DT)):
+        z = phi @ z - gamma[:, 0] * (k @ z) + w * d
+    assert abs(z[0]) < 1e-4 and abs(z[1]) < 1e-5
+    assert z[2] == pytest.approx(d / omega2, rel=1e-3)
+
+
+def _random_tasks(n: int) -> list[tuple[np.ndarray, np.ndarray, LoadParams]]:
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401  (registers the tracks)
+    from agents.base import observed_load
+    from crane_env.envs.contract import OBSERVATION
+
+    env = gym.make("CraneWindPickPlace-v0")
+    out = []
+    for seed in range(1000, 1000 + n):
+        obs, info = env.reset(seed=seed)
+        joints = obs[OBSERVATION.slice("joints")].astype(float)
+        out.append((joints, np.asarray(info["target"]), observed_load(obs)))
+    env.close()
+    return out
+
+
+def test_reference_stays_within_the_joint_limits_and_clears_the_ground() -> None:
+    lim = CRANE.limits
+    for start, target, load in _random_tasks(40):
+        plan = plan_reference(start, target, load, CRANE)
+        for j in (1, 2, 3):
+            assert np.all(plan.q[:, j] >= lim[j, 0] - 1e-9) and np.all(plan.q[:, j] <= lim[j, 1] + 1e-9)
+        assert np.all(np.abs(plan.qd) <= np.asarray(CRANE.max_speeds) + 1e-9)
+        bottom = plan.com[:, 2] - 0.5 * load.height  # the upright hanging box's underside
+        assert np.min(bottom) > 0.25, (start, target, np.min(bottom))
+        assert np.allclose(plan.com[-1], target, atol=1e-6)  # it ends on the target, at rest
+        assert np.allclose(plan.qd[-1], 0.0)
+
+
+def test_reference_hoists_first_and_lowers_last() -> None:
+    load = LoadParams()
+    th = math.radians(60.0)
+    tip_z = 2.5 + 10.0 * math.cos(th)
+    up = plan_reference(np.array([0.0, 10.0, th, 12.0]), np.array([-5.0, 8.0, tip_z - 4.0]), load, CRANE)
+    assert up.qd[1, 3] < 0  # hoists from the first steps
+    down = plan_reference(np.array([0.0, 10.0, th, 3.0]), np.array([-5.0, 8.0, 1.5]), load, CRANE)
+    first = int(np.argmax(np.abs(down.qd[:, 3]) > 0))
+    assert first > 0.3 * down.end and np.all(down.qd[first:, 3] >= -1e-12)  # lowers late, only down
