@@ -135,7 +135,12 @@ def kernel_parts(repeats: int) -> None:
         ),
         (
             "end-of-step measurement",
-            best_ns(_loop_measure, (state.copy(), episode, venv._config, obs, info, scratch, venv._streams[0].copy()), n, repeats),
+            best_ns(
+                _loop_measure,
+                (state.copy(), episode, venv._config, obs, info, scratch, venv._streams[0].copy()),
+                n,
+                repeats,
+            ),
         ),
         ("wind process, one period", best_ns(_loop_wind, (wp, ws, streams.copy()), n, repeats)),
     ]
