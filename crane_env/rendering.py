@@ -31,7 +31,7 @@ Run ``python -m crane_env.rendering [out.png]`` to save a demonstration frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -65,6 +65,9 @@ _CARRIER_RADIUS = 6.0
 #: the ground grid scale with the envelope from there.
 _TUNED_SIZE = 23.0
 _TUNED_DISTANCE = 95.0
+#: Coordinates (m) and speeds (m/s) at or beyond this size are not drawn: a state that has diverged
+#: (or gone NaN) has no picture, and projecting it would overflow pygame's pixel coordinates.
+_MAX_DRAWN = 1e4
 
 # --------------------------------------------------------------------------------------------------
 # palette (RGB)
@@ -154,6 +157,15 @@ def _frame_along(u: np.ndarray, side_hint: np.ndarray) -> np.ndarray:
     return np.column_stack([u, v, w])
 
 
+def _drawable(*values: Any) -> bool:
+    """Whether every value (a number or an array) is finite and smaller than :data:`_MAX_DRAWN`."""
+    for v in values:
+        a = np.asarray(v, dtype=np.float64)
+        if not (np.all(np.isfinite(a)) and np.all(np.abs(a) < _MAX_DRAWN)):
+            return False
+    return True
+
+
 def _lerp_color(a: tuple[int, int, int], b: tuple[int, int, int], t: float) -> tuple[int, int, int]:
     t = min(max(t, 0.0), 1.0)
     return (round(a[0] + (b[0] - a[0]) * t), round(a[1] + (b[1] - a[1]) * t), round(a[2] + (b[2] - a[2]) * t))
@@ -196,7 +208,8 @@ class RenderFrame:
     """One snapshot of the scene to draw (world frame, z up, origin on the slewing axis at ground level).
 
     Arrays are converted to float64 numpy arrays on construction. Equality is identity (the fields
-    hold arrays).
+    hold arrays). Values may be NaN or infinite (a failed episode's state): :class:`CraneRenderer`
+    then leaves out the parts that depend on them and the readouts say ``nan``.
 
     Attributes:
         slew: slew angle φ (rad), the superstructure's heading from +x towards +y.
@@ -711,8 +724,9 @@ class CraneRenderer:
 
     # ---------------------------------------------------------------------------------------------
     # dynamic parts
-    def _crane_boxes(self, f: RenderFrame) -> list[_Box]:
-        """Superstructure (turning with φ), boom, luffing cylinder, boom head and hook block."""
+    def _crane_boxes(self, f: RenderFrame, boom: bool = True, load: bool = True) -> list[_Box]:
+        """Superstructure (turning with φ), boom, luffing cylinder, boom head and hook block (with
+        ``boom``), and the load (with ``load``)."""
         rot = _rot_z(f.slew)
         heading, side = rot[:, 0], rot[:, 1]
         foot = f.boom_foot
@@ -743,7 +757,7 @@ class CraneRenderer:
         tip = f.tip
         axis = tip - foot
         length = float(np.linalg.norm(axis))
-        if length > 1e-6:
+        if boom and length > 1e-6:
             u = axis / length
             base = min(self.base_section, length)
             frame = _frame_along(u, side)
@@ -760,15 +774,16 @@ class CraneRenderer:
 
         # hook block just above the attachment point, along the rope
         rope = tip - f.attachment
-        if np.linalg.norm(rope) > 0.8:
+        if boom and load and np.linalg.norm(rope) > 0.8:
             up = _unit(rope)
             hook_frame = _frame_along(up, side)
             boxes.append(_box(f.attachment + 0.35 * up, hook_frame, (0.25, 0.22, 0.16), HOOK_COLOR))
 
         # the load, in its true orientation; the ends (±x body faces) a darker shade
-        a, b, c = f.box_size
-        load_colors = np.array([LOAD_END_COLOR] * 2 + [LOAD_COLOR] * 4, dtype=float)
-        boxes.append(_box(f.com, f.rotation, (a / 2, b / 2, c / 2), load_colors))
+        if load:
+            a, b, c = f.box_size
+            load_colors = np.array([LOAD_END_COLOR] * 2 + [LOAD_COLOR] * 4, dtype=float)
+            boxes.append(_box(f.com, f.rotation, (a / 2, b / 2, c / 2), load_colors))
         return boxes
 
     def _shadow_polygon(self, surface: pygame.Surface, ground_xy: np.ndarray, darkness: float = 0.8) -> None:
@@ -791,14 +806,15 @@ class CraneRenderer:
         pygame.draw.polygon(mask, (g, g, g), (xy - (x0, y0)).tolist())
         surface.blit(mask, (x0, y0), special_flags=pygame.BLEND_RGB_MULT)
 
-    def _draw_shadows(self, f: RenderFrame) -> None:
-        a, b, c = f.box_size
-        corners = f.com + (_CORNER_SIGNS * (a / 2, b / 2, c / 2)) @ f.rotation.T
-        self._shadow_polygon(self.surface, _convex_hull(corners[:, :2]), 0.72)
+    def _draw_shadows(self, f: RenderFrame, boom: bool = True, load: bool = True) -> None:
+        if load:
+            a, b, c = f.box_size
+            corners = f.com + (_CORNER_SIGNS * (a / 2, b / 2, c / 2)) @ f.rotation.T
+            self._shadow_polygon(self.surface, _convex_hull(corners[:, :2]), 0.72)
         axis = f.tip - f.boom_foot
         horiz = np.array([axis[0], axis[1]])
         n = float(np.linalg.norm(horiz))
-        if n > 0.5:
+        if boom and n > 0.5:
             perp = np.array([-horiz[1], horiz[0]]) / n * 0.4
             p0, p1 = f.boom_foot[:2], f.tip[:2]
             self._shadow_polygon(self.surface, np.array([p0 - perp, p1 - perp, p1 + perp, p0 + perp]), 0.82)
@@ -811,7 +827,9 @@ class CraneRenderer:
         g = np.array([t[0], t[1], 0.0])
         arm = 1.2
         cross = np.array([g + (-arm, 0, 0), g + (arm, 0, 0), g + (0, -arm, 0), g + (0, arm, 0)])
-        xy = self.project(cross)
+        xy, depth = self._camera.project(cross)
+        if depth.min() <= 0.5:  # behind the camera
+            return
         pygame.draw.line(self.surface, TARGET_COLOR, xy[0], xy[1], 2)
         pygame.draw.line(self.surface, TARGET_COLOR, xy[2], xy[3], 2)
 
@@ -971,7 +989,7 @@ class CraneRenderer:
             surf.blit(lbl, (lx - lbl.get_width() / 2, ly - lbl.get_height() / 2))
         wh = np.array([f.wind[0], f.wind[1]])
         speed_h = float(np.linalg.norm(wh))
-        if speed_h > 1e-3:
+        if _drawable(wh) and speed_h > 1e-3:
             vec = jac @ (wh / ring_ref) * unit_scale
             vec *= min(1.0, 1.25 * radius / max(float(np.linalg.norm(vec)), 1e-9))  # cap the length
             tip = np.array([cx, cy]) + vec
@@ -999,15 +1017,31 @@ class CraneRenderer:
             surf.blit(msg, (bx, by))
             pygame.draw.rect(surf, FAILURE_COLOR, surf.get_rect(), width=3)
 
-    def _draw(self, f: RenderFrame) -> None:
+    def _draw(self, frame: RenderFrame) -> None:
+        """Draw the scene; the parts whose values are not :func:`_drawable` (NaN, infinite, far
+        beyond the scene) are left out, so a failed episode's last frame still draws."""
+        f = frame
+        if not _drawable(f.slew):
+            f = replace(f, slew=0.0)
+        if not _drawable(f.boom_foot):  # the superstructure stays drawn, from the crane's own foot
+            env = self.envelope
+            c, s = math.cos(f.slew), math.sin(f.slew)
+            f = replace(f, boom_foot=np.array([-env.foot_offset * c, -env.foot_offset * s, env.foot_height]))
+        boom = _drawable(f.tip, f.boom_length)
+        load = _drawable(f.attachment, f.com, f.rotation, f.box_size)
+        target = _drawable(f.target)
         self.surface.blit(self._background, (0, 0))
-        self._draw_shadows(f)
-        self._draw_target_ground(f)
-        boxes = self._carrier + self._crane_boxes(f)
-        lines = [(f.tip, f.attachment + 0.35 * _unit(f.tip - f.attachment), ROPE_COLOR, 2)]
-        lines += self._target_lines(f)
-        self._draw_solids(boxes, lines, f.target)
-        self._draw_hud(f)
+        self._draw_shadows(f, boom, load)
+        if target:
+            self._draw_target_ground(f)
+        boxes = self._carrier + self._crane_boxes(f, boom, load)
+        lines = []
+        if boom and load:
+            lines.append((f.tip, f.attachment + 0.35 * _unit(f.tip - f.attachment), ROPE_COLOR, 2))
+        if target:
+            lines += self._target_lines(f)
+        self._draw_solids(boxes, lines, f.target if target else None)
+        self._draw_hud(frame)  # the readouts of the frame as given: "nan" where a value is not finite
 
 
 # --------------------------------------------------------------------------------------------------
