@@ -350,6 +350,16 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer.close()
             self._renderer = None
 
+    # the renderer holds pygame fonts, surfaces and maybe a window, none of which pickle: a pickled
+    # (or deep-copied) env leaves it behind, and the copy's first render() builds its own
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
 
 # gymnasium.make reads the creator's metadata to check render modes
 make_for_gymnasium.metadata = CraneWindEnv.metadata  # type: ignore[attr-defined]

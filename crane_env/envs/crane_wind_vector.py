@@ -258,3 +258,13 @@ class CraneWindVectorEnv(VectorEnv):
         for r in getattr(self, "_renderers", []):  # also when __init__ raised before setting it
             r.close()
         self._renderers = []
+
+    # as the single env: the renderers (pygame fonts and surfaces) are left behind by pickling and
+    # deep copies, and rebuilt by the copy's first render()
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderers"] = []
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
