@@ -264,11 +264,8 @@ def test_any_valid_configuration_runs_cleanly_in_the_vector_env(
             info = unbatch_info(infos["final_info"], i) if same_step and done[i] else unbatch_info(infos, i)
             # every early end is named
             assert terminated[i] == (episode_steps[i] > 0 and info["failure"] is not None), info
-            # KNOWN DEFECT (test_vector_invalid_start_observation below): the step that ends an
-            # invalid start returns an uninitialised observation and measurements
-            if episode_steps[i] == 1 and starts_invalid[i]:
+            if episode_steps[i] == 1 and starts_invalid[i]:  # an invalid start ends on its first step
                 assert terminated[i]
-                continue
             row = infos["final_obs"][i] if same_step and done[i] else obs[i]
             assert np.all(np.isfinite(row)) and space.contains(row), row
             check_info(info, info["failure"])
@@ -293,11 +290,6 @@ INVALID_START = {
 }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: task.step_one's invalid-start path writes no observation or measurements, and "
-    "the vector env's fresh (np.empty) buffers return whatever memory held",
-)
 def test_vector_invalid_start_observation() -> None:
     """The step that ends an invalid initial state returns what the single env returns: the reset's
     observation and measurements (in bounds, finite), not an uninitialised row."""

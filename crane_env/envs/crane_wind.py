@@ -310,7 +310,12 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             )
             obs, terminated, truncated, info = self._ended
             return obs.copy(), 0.0, terminated, truncated, copy.deepcopy(info)
-        self._action[:] = check_action(action)
+        if (
+            type(action) is np.ndarray and action.shape == (4,) and action.dtype.kind in "fiu"
+        ):  # the usual case
+            self._action[:] = action
+        else:
+            self._action[:] = check_action(action)
         reward, code = task.step_one(
             ep.state,
             ep.episode,

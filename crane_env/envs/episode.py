@@ -352,7 +352,7 @@ class Episode:
     @property
     def time_bound(self) -> float:
         """T* of this episode's task (s): :func:`~.time_bound.point_time_bound` (MODEL.md §8)."""
-        return float(self.episode[_E.offset("time_bound")])
+        return float(self.episode[_E_BOUND])
 
     @property
     def wind(self) -> WindParams:
@@ -460,17 +460,21 @@ def _random_pose(rng: np.random.Generator, crane: CraneParams, load: LoadParams)
 _E = contract.EPISODE
 _S = contract.TASK_STATE
 _Y_QUAT_W = _S.offset("load") + STATE.offset("quaternion")
+# a reset's hot path: the slices once, not a table lookup each
+_E_MODEL, _E_TARGET, _E_POSE, _E_WIND = (_E.slice(n) for n in ("model", "target", "target_pose", "wind"))
+_E_BOUND = _E.offset("time_bound")
+_S_JOINTS = _S.slice("joints")
 
 
 def _episode_array(
     model: np.ndarray, target: np.ndarray, target_pose: np.ndarray, time_bound: float
 ) -> np.ndarray:
     """The kernel's episode array without its wind block (layout :data:`~.contract.EPISODE`)."""
-    episode = _E.zeros()
-    episode[_E.slice("model")] = model
-    episode[_E.slice("target")] = target
-    episode[_E.slice("target_pose")] = target_pose
-    episode[_E.offset("time_bound")] = time_bound
+    episode = np.zeros(_E.size)
+    episode[_E_MODEL] = model
+    episode[_E_TARGET] = target
+    episode[_E_POSE] = target_pose
+    episode[_E_BOUND] = time_bound
     return episode
 
 
@@ -530,10 +534,10 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
             )
         model = pack_model(load, crane, relative_wind=options.relative_wind, fixed_area=fixed)
         episode = _episode_array(model, target, target_pose, bound)
-    episode[_E.slice("wind")] = wind
-    state = _S.zeros()
+    episode[_E_WIND] = wind
+    state = np.zeros(_S.size)
     state[_Y_QUAT_W] = 1.0  # at rest, hanging straight down, upright: ξ = η = 0, q = (1, 0, 0, 0)
-    state[_S.slice("joints")] = start
+    state[_S_JOINTS] = start
     return Episode(
         load,
         start.copy(),

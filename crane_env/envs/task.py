@@ -497,6 +497,23 @@ def step_one(
     pending = int(state[S_PENDING])
     if pending != FAIL_NONE:  # the initial state was invalid: end here, charged like any failure
         state[S_PENDING] = 0.0
+        # the state has not moved: measure it again, so the observation and info are the reset's
+        # (the vector env hands the kernel fresh, uninitialised buffers every step)
+        _measure(
+            state,
+            episode,
+            config,
+            scratch[_QDD : _QDD + 4],
+            scratch[_WIND : _WIND + 3],
+            obs,
+            info,
+            scratch,
+            streams,
+            False,
+        )
+        for i in range(obs.shape[0]):
+            if not math.isfinite(obs[i]):
+                obs[i] = 0.0
         state[S_STEP] += 1.0
         for i in range(I_R_POSITION, I_REWARD + 1):
             info[i] = 0.0
@@ -513,16 +530,14 @@ def step_one(
     wind_load = scratch[_WIND : _WIND + 3]
     dt = config[C_DT]
     step = int(state[S_STEP])
-    applied = scratch[_APPLIED : _APPLIED + 4]
+    applied = action  # the drives follow the command at once, unless there is dead time
     dead = int(config[C_DEAD_TIME])
     if dead > 0:  # the drives follow the command given `dead` periods ago (sensors track)
+        applied = scratch[_APPLIED : _APPLIED + 4]
         now, then = step % _ROPE_RING, (step - dead) % _ROPE_RING
         for i in range(4):
             state[S_CMD_HIST + 4 * now + i] = min(1.0, max(-1.0, action[i]))
             applied[i] = state[S_CMD_HIST + 4 * then + i]
-    else:
-        for i in range(4):
-            applied[i] = action[i]
 
     for i in range(4):  # scalars: no arrays cross the call in the hot path
         qdd[i] = plan_joint(

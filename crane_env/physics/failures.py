@@ -63,4 +63,6 @@ _NAME_TABLE = np.array(
 def failure_names(codes: np.ndarray) -> np.ndarray:
     """:func:`failure_name` of an array of codes, vectorised (an object array of names or None)."""
     c = np.asarray(codes).astype(np.int64)
-    return _NAME_TABLE[np.clip(c, 0, len(_NAME_TABLE) - 1)]
+    if c.size and (c.min() < 0 or c.max() >= len(_NAME_TABLE)):  # never from the kernels; be safe
+        c = np.clip(c, 0, len(_NAME_TABLE) - 1)
+    return _NAME_TABLE[c]
