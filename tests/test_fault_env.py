@@ -181,3 +181,34 @@ def test_simulate_accepts_numpy_scalars() -> None:
     assert len(res.t) == 3
     with pytest.raises(ValueError, match="^sample_dt"):
         simulate(np.zeros((10, 4)), duration=1.0, sample_dt=True, method="dp5")
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac"])
+def test_shipped_models_are_fed_their_old_entries_by_name(name: str) -> None:
+    """The shipped models were trained on the 34-entry observation: they get those entries, by name,
+    out of today's 44; on an env without the anemometer they say which entries they miss."""
+    import agents
+    from agents.sb3_agent import LEGACY_OBSERVATION_NAMES
+    from crane_env.envs.contract import OBSERVATION
+
+    agent = agents.load_agent(name)
+    policy = getattr(agent, "policy", agent)  # a residual agent wraps the SB3 policy
+    assert policy.observation_names == LEGACY_OBSERVATION_NAMES and len(LEGACY_OBSERVATION_NAMES) == 34
+    env = CraneWindEnv()
+    obs, info = env.reset(seed=0)
+    agent.reset()
+    assert agent.act(obs, info).shape == (4,)
+    # the adapter picks exactly the legacy entries: moving any other entry changes nothing
+    other = np.array([i for i, n in enumerate(OBSERVATION.entry_names) if n not in LEGACY_OBSERVATION_NAMES])
+    moved = obs.copy()
+    moved[other] += 0.5
+    agent.reset()
+    a1 = policy.act(obs, info)
+    a2 = policy.act(moved, info)
+    np.testing.assert_array_equal(a1, a2)
+    no_wind, _ = CraneWindEnv(observe_wind=False).reset(seed=0)
+    with pytest.raises(
+        ValueError,
+        match=r"^observation: the model needs \['anemometer_x', 'anemometer_y'\].*observe_wind=False",
+    ):
+        policy.act(no_wind, {})
