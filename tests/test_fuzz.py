@@ -161,11 +161,10 @@ def _numbers(info: dict[str, Any]) -> list[np.ndarray]:
     return out
 
 
-#: Failures after which info may hold NaN: "non_finite" by definition; KNOWN DEFECTS: "sway_limit"
-#: (test_sway_limit_info_is_finite below) and, rarely, "slack_rope" (a slack rope located inside a
-#: step of a 24 kg load in a 28-50 m/s storm left the load's state NaN: 3 ends in the 2M-step fuzz
-#: campaign, which counts them). Remove them from here when they are fixed.
-NAN_INFO_FAILURES = {"non_finite", "sway_limit", "slack_rope"}
+#: Failures after which info may hold NaN: "non_finite", when the state was already non-finite at the
+#: step's start (any other failing step reports the last state inside the model; the fuzzing found
+#: NaN info after "sway_limit" and, rarely, "slack_rope" ends before that was so)
+NAN_INFO_FAILURES = {"non_finite"}
 
 
 def check_info(info: dict[str, Any], failure: Any) -> None:
@@ -309,12 +308,6 @@ def test_vector_invalid_start_observation() -> None:
 SWAY_LIMIT = {**INVALID_START, "wind_speed": 32.0, "wind": None, "max_sway": 1.5}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: the DP5 step that reports sway_limit (physics/integrators.py) leaves the load "
-    "beyond the rope's reach, so the kernel's measurements of the z coordinates, the tension and the "
-    "position error are NaN",
-)
 def test_sway_limit_info_is_finite() -> None:
     env = CraneWindEnv(**SWAY_LIMIT)
     env.reset(seed=45)
@@ -322,4 +315,4 @@ def test_sway_limit_info_is_finite() -> None:
         obs, reward, terminated, _, info = env.step(np.zeros(4, np.float32))
     assert terminated and info["failure"] == "sway_limit"
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)  # these hold
-    check_info(info, None)  # NaN in attachment, load_com, load_velocity, cable_tension, position_error
+    check_info(info, None)  # was NaN in attachment, load_com, load_velocity, tension, position error

@@ -391,6 +391,7 @@ SCRATCH = Layout(
         Field("applied", 4, "-", "the commands the drives follow this period (after the dead time)"),
         Field("readings", 4, "-", "encoder readings of this measurement"),
         Field("t_reached", 1, "s", "how far into the period the integrator got (a failure stops it early)"),
+        Field("period_start", STATE_SIZE + 8, "-", "the load's state and the joints at the period's start"),
         Field("wind", 3, "m/s", "wind at the load over the period"),
         Field("measurement", OBS_SIZE, "-", "observe() output (crane_env.physics.dynamics.MEASUREMENT)"),
     ],

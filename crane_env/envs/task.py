@@ -93,6 +93,8 @@ S_MEAS_SWAY = TASK_STATE.offset("measured_sway")
 S_WIND_PROC = TASK_STATE.offset("wind_process")
 S_WIND_NOW = TASK_STATE.offset("wind_now")
 STATE_LEN = TASK_STATE.size
+# step_one saves and restores these three as one block
+assert S_Q == S_Y + STATE_SIZE and S_QD == S_Q + 4
 
 # --- episode -----------------------------------------------------------------------------------
 E_MODEL = EPISODE.offset("model")
@@ -195,6 +197,7 @@ _QDD = SCRATCH.offset("qdd")
 _APPLIED = SCRATCH.offset("applied")
 _READINGS = SCRATCH.offset("readings")
 _T_REACHED = SCRATCH.offset("t_reached")
+_START = SCRATCH.offset("period_start")
 _WIND = SCRATCH.offset("wind")
 _PHYS = SCRATCH.offset("measurement")
 SCRATCH_LEN = SCRATCH.size
@@ -554,6 +557,8 @@ def step_one(
     for i in range(3):
         wind_load[i] = state[S_WIND_NOW + i] * f
     k = scratch[_K : _K + DP5_SCRATCH_ROWS * STATE_SIZE].reshape((DP5_SCRATCH_ROWS, STATE_SIZE))
+    for i in range(STATE_SIZE + 8):  # the period's start (load state, joints, rates), for a failure
+        scratch[_START + i] = state[S_Y + i]
     code = dp5_period(
         y,
         q,
@@ -608,6 +613,13 @@ def step_one(
     )
     if code == FAIL_NONE:
         code = measured
+    elif measured == FAIL_NONFINITE:
+        # the failing step left the load where the model no longer holds (past the rope's reach at a
+        # sway_limit, or diverged): report the period's start, the last state inside the model, so
+        # that info stays finite; the failure keeps its name
+        for i in range(STATE_SIZE + 8):
+            state[S_Y + i] = scratch[_START + i]
+        _measure(state, episode, config, qdd, wind_load, obs, info, scratch, streams, False)
 
     # reward: position error (m), sway (rad), rope swing rate (rad/s), action change
     phys = scratch[_PHYS : _PHYS + OBS_SIZE]  # _measure left the cable vector and its rate there
