@@ -146,6 +146,8 @@ def test_the_command_line_end_to_end(tmp_path: Path) -> None:
             "--no-progress",
             "--readme",
             str(readme),
+            "--figures",
+            str(tmp_path / "figs"),
         ],
         capture_output=True,
         text=True,
