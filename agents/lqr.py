@@ -40,6 +40,7 @@ import numpy as np
 from crane_env import CraneParams, LoadParams
 from crane_env.envs.contract import OBSERVATION
 from crane_env.physics.kinematics import tip_state
+from crane_env.physics.rotation import wrap_angle
 
 from .base import check_action, observed_load
 from .classical_model import DEFAULT_WEIGHTS, LQRWeights, ReferencePlan, lqr_gain, plan_reference, sway_omega2
@@ -55,10 +56,6 @@ _SWAY = OBSERVATION.slice("sway")
 _BODY_Z = OBSERVATION.slice("body_z")
 _BODY_X = OBSERVATION.slice("body_x")
 _WIND = OBSERVATION.slice("anemometer")
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class LQRAgent:
@@ -156,7 +153,7 @@ class LQRAgent:
         assert self._plan is not None
         plan = self._plan
         # unwrap the slew
-        self._phi = self._phi + _wrap(joints[0] - self._phi)
+        self._phi = self._phi + wrap_angle(joints[0] - self._phi)
         joints[0] = self._phi
         load = self._load
         # wind feed-forward: low-pass of the anemometer

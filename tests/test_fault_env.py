@@ -33,9 +33,9 @@ def test_an_invalid_initial_state_starts_and_ends_cleanly_on_the_first_step() ->
     obs, reward, term, trunc, info = env.step(np.ones(4, np.float32))
     assert term and not trunc and info["failure"] == "slack_rope"
     assert reward == pytest.approx(-5.0 * 899) and info["reward_terms"]["failure"] == reward
-    # nothing was integrated: only the step counter moved
+    # nothing was integrated: only the step counter moved, and the pending failure was consumed
     moved = np.flatnonzero(env.episode.state != state)
-    assert list(moved) == [task.S_STEP] or len(moved) <= 2
+    assert set(moved) == {task.S_STEP, task.S_PENDING}
     obs, info = env.reset(seed=0)  # and the next episode is an ordinary one
     assert info["failure"] is None
 

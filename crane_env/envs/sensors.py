@@ -97,14 +97,6 @@ def sensor_params(value: object) -> SensorParams | None:
 
 
 @njit(cache=True, error_model="numpy")
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped to [−π, π) (rad)."""
-    if -math.pi <= angle < math.pi:
-        return angle
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@njit(cache=True, error_model="numpy")
 def measure_joints(
     q: np.ndarray, sigma_angle: float, sigma_length: float, streams: np.ndarray, i: int, out: np.ndarray
 ) -> None:

@@ -50,6 +50,7 @@ from ..physics.failures import FAIL_GROUND, FAIL_NONE, FAIL_NONFINITE, FAIL_SLAC
 from ..physics.integrators import DP5_SCRATCH_ROWS, dp5_period, dp5_slack_event
 from ..physics.params import M_ATTACH, M_CD, M_H0, M_LEN_A, M_LEN_B, M_LEN_C, M_MASS, M_R0, MODEL_SIZE
 from ..physics.prng import normal_pair
+from ..physics.rotation import wrap_angle
 from ..physics.wind import N_STREAMS as N_WIND_STREAMS
 from ..physics.wind import (
     WIND_PARAMS_SIZE,
@@ -74,7 +75,6 @@ from .sensors import (
     MAX_WINDOW_STEPS,
     hanging_com_from_readings,
     measure_joints,
-    wrap_angle,
 )
 
 # --- state -------------------------------------------------------------------------------------
@@ -204,13 +204,6 @@ SCRATCH_LEN = SCRATCH.size
 
 
 @njit(cache=True, error_model="numpy")
-def _wrap(angle: float) -> float:
-    if -math.pi <= angle < math.pi:  # the common case; the modulo costs more than the rest of a joint
-        return angle
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@njit(cache=True, error_model="numpy")
 def _measure(
     state: np.ndarray,
     episode: np.ndarray,
@@ -284,8 +277,8 @@ def _measure(
         obs[O_JOINTS + i] = q[i]
         obs[O_JOINT_VEL + i] = qd[i]
         obs[O_JOINT_ERR + i] = q[i] - episode[E_TARGET_POSE + i]
-    obs[O_JOINTS] = _wrap(q[0])
-    obs[O_JOINT_ERR] = _wrap(q[0] - episode[E_TARGET_POSE])
+    obs[O_JOINTS] = wrap_angle(q[0])
+    obs[O_JOINT_ERR] = wrap_angle(q[0] - episode[E_TARGET_POSE])
     obs[O_POS_ERR] = dx
     obs[O_POS_ERR + 1] = dy
     obs[O_POS_ERR + 2] = dz

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.params import JOINT_NAMES, CraneParams, LoadParams
+from ..physics.rotation import wrap_angle
 
 __all__ = ["TimeBound", "point_time_bound", "pose_time_bound", "rest_to_rest_time"]
 
@@ -87,14 +88,9 @@ def rest_to_rest_time(distance: float, v_max: float, a_max: float) -> float:
     return 2.0 * math.sqrt(d / a_max)
 
 
-def _wrap(angle: float) -> float:
-    """``angle`` wrapped to [−π, π) (rad)."""
-    return (angle + math.pi) % _TWO_PI - math.pi
-
-
 def _slew_to(alpha: float, phi0: float, lo: float, hi: float) -> float | None:
     """The slew angle ≡ ``alpha`` (mod 2π) within [lo, hi] nearest to ``phi0`` (rad), or None."""
-    phi = phi0 + _wrap(alpha - phi0)
+    phi = phi0 + wrap_angle(alpha - phi0)
     if lo <= phi <= hi:
         return phi
     k_lo = math.ceil((lo - phi) / _TWO_PI)
@@ -140,7 +136,7 @@ def pose_time_bound(
     """
     q0 = _as_floats(start_pose, 4, "start_pose")
     q1 = _as_floats(target_pose, 4, "target_pose")
-    pose = (q0[0] + _wrap(q1[0] - q0[0]), q1[1], q1[2], q1[3])
+    pose = (q0[0] + wrap_angle(q1[0] - q0[0]), q1[1], q1[2], q1[3])
     return _bound(q0, pose, crane.max_speeds, crane.max_accelerations)
 
 

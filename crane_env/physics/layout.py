@@ -18,8 +18,6 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 __all__ = ["Field", "Layout"]
 
 _XYZ = ("x", "y", "z")
@@ -139,18 +137,10 @@ class Layout:
         except KeyError:
             raise KeyError(f"{self.name}: no entry {entry_name!r}") from None
 
-    def indices(self, entry_names: Sequence[str]) -> np.ndarray:
-        """Indices of several entries, by name, as an integer array (for fancy indexing)."""
-        return np.array([self.index(n) for n in entry_names], dtype=np.intp)
-
     def prefix(self, last: str) -> Layout:
         """The layout of the fields up to and including ``last`` (an array's shorter variant)."""
         names = [f.name for f in self.fields]
         return Layout(self.name, self.fields[: names.index(last) + 1])
-
-    def zeros(self, *batch: int) -> np.ndarray:
-        """A float64 array of this layout (with leading batch dimensions), all zero."""
-        return np.zeros((*batch, self.size))
 
     def markdown(self, *, bounds: bool = False) -> str:
         """The layout as a markdown table: index range, entry names, description, unit."""

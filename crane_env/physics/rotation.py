@@ -20,6 +20,7 @@ __all__ = [
     "quat_derivative",
     "quat_rotation",
     "quat_to_matrix",
+    "wrap_angle",
 ]
 
 
@@ -123,3 +124,11 @@ def bryant_rates_to_body_omega(angles: np.ndarray, rates: np.ndarray) -> np.ndar
             dpsi * math.sin(th) + dph,
         ]
     )
+
+
+@njit(cache=True, error_model="numpy")
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped to [−π, π) (rad); the one wrapping every layer uses."""
+    if -math.pi <= angle < math.pi:  # the common case; the modulo costs more than the rest of a joint
+        return angle
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
