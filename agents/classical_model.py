@@ -50,7 +50,9 @@ __all__ = [
     "axis_model",
     "closed_loop_eigenvalues",
     "discrete_axis_model",
+    "discrete_observer_model",
     "lqr_gain",
+    "observer_model",
     "plan_reference",
     "sway_omega2",
 ]
@@ -148,6 +150,58 @@ def closed_loop_eigenvalues(
     phi, gamma = discrete_axis_model(omega2, damping, dt)
     k = lqr_gain(omega2, damping, dt, weights)
     return np.linalg.eigvals(phi - gamma @ k.reshape(1, 5))
+
+
+# --- the observer's model (noisy track) ------------------------------------------------------------
+def observer_model(
+    rope_length: float, load: LoadParams, damping: float = 0.0, gravity: float = 9.81, axis: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous (A (5, 5), B (5, 1)) of the rope-and-box double pendulum along one horizontal axis.
+
+    The state ``x = (a, ȧ, e, ė, d)``: the attachment P's horizontal offset from the tip
+    ``a = L·sin α`` (m, what the rope-angle sensor measures), the box's own offset of C from P
+    ``e = h·sin β`` (m, invisible to the sensor: the box rocking on its attachment), their rates, and
+    ``d`` (m/s²) the force per mass on C that the anemometer's drag does not explain (a random walk).
+    The input ``v = f − u − b·ṗ`` (m/s²): the anemometer's drag per mass ``f``, the tip's horizontal
+    acceleration ``u`` and the aerodynamic damping ``b`` (1/s) of the tip's velocity ``ṗ``. Linearised
+    about the hanging load (``J`` the box's moment of inertia about C for a swing along world ``axis``
+    0 (x: about body y, ``Jyy``) or 1 (y: ``Jxx``) with the box in its start heading, body axes along
+    the world's; ``None``: the mean of the two)::
+
+        C̈ = p̈ + ä + ë = −g·a/L + f + d − b·(ṗ + ȧ + ė)       (the box's translation)
+        ë = k·(h·a/L − e),  k = m·g·h / J                      (its rotation about C: J·β̈ = m·g·h·(α − β))
+
+    With ``h = 0`` the box cannot rock (``e ≡ 0``) and this is the simple pendulum. C's offset from
+    the tip, the LQR's ``s``, is ``a + e``.
+    """
+    length, h, g = max(float(rope_length), 1e-3), float(load.attach_height), float(gravity)
+    jxx, jyy, _ = load.inertia
+    j = 0.5 * float(jxx + jyy) if axis is None else float(jyy if axis == 0 else jxx)
+    k = float(load.mass) * g * h / j if h > 0 else 0.0
+    a = np.zeros((5, 5))
+    a[0, 1] = 1.0
+    a[1] = (-(g + k * h) / length, -damping, k, -damping, 1.0)
+    a[2, 3] = 1.0
+    a[3, 0], a[3, 2] = k * h / length, -k
+    b = np.zeros((5, 1))
+    b[1, 0] = 1.0
+    return a, b
+
+
+def discrete_observer_model(
+    rope_length: float,
+    load: LoadParams,
+    damping: float,
+    dt: float,
+    gravity: float = 9.81,
+    axis: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The zero-order-hold discretisation (Φ, Γ) of :func:`observer_model` over ``dt`` (s)."""
+    a, b = observer_model(rope_length, load, damping, gravity, axis)
+    m = np.zeros((6, 6))
+    m[:5, :5], m[:5, 5:] = a, b
+    e = scipy.linalg.expm(m * dt)
+    return e[:5, :5], e[:5, 5]
 
 
 # --- the reference path ------------------------------------------------------------------------

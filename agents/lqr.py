@@ -23,9 +23,16 @@ anemometer's (no shear). The noisy track is recognised by its observation (``bod
 ``com_velocity`` read zero): then the controller assumes the sensors of :mod:`crane_env.envs.sensors`
 — rope angles 0.1 s late with σ 0.2°, encoders σ 1 mrad / 1 mm, the anemometer averaged — and 0.1 s of
 actuator dead time. It then estimates the joints with a model of the drives (velocity commands
-followed at ``v_max/0.5 s``, one period late) corrected by the encoders, estimates the sway offset
-and rate per axis with a Kalman filter on the equivalent pendulum whose measurement is one period
-old, and predicts one period ahead (a Smith predictor) before applying the LQR.
+followed at ``v_max/0.5 s``, one period late) corrected by the encoders, and C's offset from the tip
+and its rate per axis with a Kalman filter on the rope-and-box double pendulum
+(:func:`~agents.classical_model.observer_model`: the rope's offset, which the sensor reads one period
+late, the box rocking on its attachment, which it cannot see, and an unexplained force), and predicts
+to the period in which the command acts (a Smith predictor) before applying the LQR. The box is
+assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia.
+Why the double pendulum: the rope angle's rate is dominated by the box's fast rocking, which moves
+C little; feeding it back as C's velocity (a simple-pendulum filter) makes the loop excite that mode
+— the true-state controller run on C offset from the rope angle and its rate falls from 17/20 to 8/20
+successes on pick_and_place selection seeds 1000–1019.
 
 Tuned on the selection seeds 1000–1999 only.
 """
@@ -43,7 +50,15 @@ from crane_env.physics.kinematics import tip_state
 from crane_env.physics.rotation import wrap_angle
 
 from .base import check_action, observed_load
-from .classical_model import DEFAULT_WEIGHTS, LQRWeights, ReferencePlan, lqr_gain, plan_reference, sway_omega2
+from .classical_model import (
+    DEFAULT_WEIGHTS,
+    LQRWeights,
+    ReferencePlan,
+    discrete_observer_model,
+    lqr_gain,
+    plan_reference,
+    sway_omega2,
+)
 
 __all__ = ["LQRAgent"]
 
@@ -83,6 +98,11 @@ class LQRAgent:
         integral_limit: float = 1.0,
         speed_margin: float = 0.9,
         accel_margin: float = 0.8,
+        rope_sigma: float = math.radians(0.2),
+        process_noise: tuple[float, float, float] = (0.01, 0.01, 0.05),
+        sensor_delay_steps: int = 1,
+        dead_time_steps: int = 1,
+        per_axis: bool = True,
     ) -> None:
         self.crane = crane or CraneParams()
         self.weights = weights
@@ -92,6 +112,12 @@ class LQRAgent:
         self.integral_limit = integral_limit
         self.speed_margin = speed_margin
         self.accel_margin = accel_margin
+        self.rope_sigma = rope_sigma
+        self.sensor_delay_steps = sensor_delay_steps
+        self.dead_time_steps = dead_time_steps
+        self.per_axis = per_axis
+        qa, qe, qd = process_noise
+        self._process_noise = np.diag([0.0, qa * qa, 0.0, qe * qe, qd * qd])
         self._vmax = np.asarray(self.crane.max_speeds, dtype=float)
         self._amax = np.asarray(self.crane.max_accelerations, dtype=float)
         self.reset()
@@ -108,10 +134,13 @@ class LQRAgent:
         # noisy track: drive model and Kalman filter
         self._q = np.zeros(4)
         self._qd = np.zeros(4)
-        self._pending = np.zeros(4)  # the command given last step (acts this period)
-        self._kf_x = np.zeros((2, 2))  # per axis (s, ṡ), at one period ago
-        self._kf_p = np.tile(np.diag([1e-2, 1e-2]), (2, 1, 1))
-        self._acc_hist: list[np.ndarray] = []  # horizontal tip acceleration per period
+        self._commands: list[np.ndarray] = []  # every command given (noisy track)
+        self._observer_cache: dict[tuple[float, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        # the observer (one column per axis): (a, ȧ, e, ė, d) one period ago, and its covariance
+        self._kf_x = np.zeros((5, 2))
+        self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 1, 1))
+        # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
+        self._periods: list[tuple[np.ndarray, ...]] = []
 
     # --- helpers -----------------------------------------------------------------------------
     def _tip(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
@@ -168,8 +197,8 @@ class LQRAgent:
         damping = 1.5 * crane.air_density * load.drag_coefficient * area * speed / load.mass
 
         if self._noisy:
-            q, qd, s, sd = self._estimate(obs, joints, drag)
-            k = self._k + 1  # the command acts one period from now: plan for then
+            q, qd, s, sd = self._estimate(obs, joints, drag, damping)
+            k = self._k + self.dead_time_steps  # the command acts that many periods from now
         else:
             q, qd = joints, obs[_RATES].copy()
             tip = self._tip(q, qd)
@@ -197,7 +226,7 @@ class LQRAgent:
         com_z = float(obs[_COM_ERR][2] + plan.target[2])
         command = self._joint_command(q, tip, v_des, plan, i, i1, com_z=com_z)
         if self._noisy:
-            self._pending = command
+            self._commands.append(np.clip(command, -1.0, 1.0))
         return check_action(command)
 
     def _joint_command(
@@ -251,56 +280,107 @@ class LQRAgent:
         self._wind = obs[_WIND].astype(float).copy()
         self._plan = plan_reference(joints, target, self._load, crane, self.speed_margin, self.accel_margin)
         if self._noisy:
-            s0 = self._rope_offset(obs, joints[3])
-            for a in range(2):
-                self._kf_x[a] = (s0[a], 0.0)
+            self._kf_x[0] = self._rope_offset(obs, float(joints[3]))
 
     def _rope_offset(self, obs: np.ndarray, rho: float) -> np.ndarray:
-        """C's horizontal offset from the tip (m) from the rope angles, box aligned with the rope."""
+        """The attachment P's horizontal offset from the tip (m) from the rope angles and length ρ."""
         tx, ty = math.tan(obs[_SWAY][0]), math.tan(obs[_SWAY][1])
-        scale = (rho + self._load.attach_height) / math.sqrt(1.0 + tx * tx + ty * ty)
+        scale = rho / math.sqrt(1.0 + tx * tx + ty * ty)
         return np.array([tx * scale, ty * scale])
 
+    def _observer_step(self, x: np.ndarray, period: tuple[np.ndarray, ...]) -> np.ndarray:
+        """The observer's state (5, 2) advanced over one recorded period (both axes at once)."""
+        rho, damping, u, tip_velocity, drag = period
+        v = drag - u - damping[0] * tip_velocity
+        out = np.empty_like(x)
+        for axis in range(2):
+            phi, gamma = self._observer_matrices(float(rho[0]), float(damping[0]), axis)
+            out[:, axis] = phi @ x[:, axis] + gamma * v[axis]
+        return out
+
+    def _observer_matrices(self, rho: float, damping: float, axis: int) -> tuple[np.ndarray, np.ndarray]:
+        """(Φ, Γ) of the observer along ``axis``, cached on a 1 mm grid of ρ and 0.002/s of damping."""
+        key = (round(rho, 3), round(damping / 0.002), axis)
+        found = self._observer_cache.get(key)
+        if found is None:
+            found = discrete_observer_model(
+                key[0],
+                self._load,
+                key[1] * 0.002,
+                self.crane.control_period,
+                self.crane.gravity,
+                axis if self.per_axis else None,
+            )
+            self._observer_cache[key] = found
+        return found
+
+    def _period(
+        self, q: np.ndarray, qd: np.ndarray, command: np.ndarray, drag: np.ndarray, damping: float
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """One period of the drives from (q, q̇) under ``command``: the joints at its end and the
+        observer's record of it (rope length, damping, tip acceleration, mid-period tip velocity, drag)."""
+        dt = self.crane.control_period
+        q1, qd1, qdd = self._drive(q, qd, command)
+        tip = self._tip(q, qd, qdd)
+        rho = max(float(q[3]), self.crane.winch_limits[0])
+        record = (
+            np.array([rho]),
+            np.array([damping]),
+            tip[6:8].copy(),
+            tip[3:5] + 0.5 * dt * tip[6:8],
+            drag.copy(),
+        )
+        return q1, qd1, record
+
     def _estimate(
-        self, obs: np.ndarray, joints: np.ndarray, drag: np.ndarray
+        self, obs: np.ndarray, joints: np.ndarray, drag: np.ndarray, damping: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Noisy track: joints, rates, sway offset and rate predicted one period ahead."""
-        crane, dt = self.crane, self.crane.control_period
-        load = self._load
-        # joints: drive model (advanced last step) corrected toward the encoders
-        innovation = joints - self._q
-        self._q = self._q + 0.15 * innovation
-        self._qd = self._qd + 0.02 * innovation / dt
-        q_prev = self._q.copy()
-        # the period now under way follows the command given last step
-        q1, qd1, qdd = self._drive(self._q, self._qd, self._pending)
-        acc_now = self._tip(self._q, self._qd, qdd)[6:8]
-        self._acc_hist.append(acc_now)
-        # Kalman filter on the state one period ago (the rope angle is 0.1 s late)
-        rho = max(q_prev[3], crane.winch_limits[0])
-        w2 = sway_omega2(rho, load, crane.gravity)
-        w = math.sqrt(w2)
-        cw, sw = math.cos(w * dt), math.sin(w * dt)
-        phi_m = np.array([[cw, sw / w], [-w * sw, cw]])
-        gam = np.array([(1.0 - cw) / w2, sw / w])
-        s_ss = (rho + load.attach_height) * drag / crane.gravity
+        """Noisy track: joints, rates, C's offset from the tip and its rate when this step's command
+        will act (``dead_time_steps`` periods ahead)."""
+        dt, k = self.crane.control_period, len(self._commands)
+        ls, ld = self.sensor_delay_steps, self.dead_time_steps
+
+        def applied(j: int) -> np.ndarray:  # the command the drives follow in period j
+            return self._commands[j - ld] if 0 <= j - ld < k else np.zeros(4)
+
+        # joints: the drive model over the last period, corrected toward the encoders
+        if k == 0:
+            self._q, self._qd = joints.copy(), np.zeros(4)
+        else:
+            q1, qd1, record = self._period(self._q, self._qd, applied(k - 1), drag, damping)
+            self._periods.append(record)
+            innovation = joints - q1
+            self._q = q1 + 0.15 * innovation
+            self._qd = qd1 + 0.02 * innovation / dt
+        rest = (
+            np.array([max(float(self._q[3]), self.crane.winch_limits[0])]),
+            np.array([damping]),
+            np.zeros(2),
+            np.zeros(2),
+            drag.copy(),
+        )
+
+        def recorded(j: int) -> tuple[np.ndarray, ...]:  # period j as recorded (at rest before the first)
+            return self._periods[j] if 0 <= j < len(self._periods) else rest
+
+        # Kalman filter on the state at the reading's time t_(k − ls)
+        old = recorded(k - ls - 1)
+        x = self._observer_step(self._kf_x, old)
+        rho = float(recorded(k - ls)[0][0]) if ls > 0 else float(rest[0][0])
         y = self._rope_offset(obs, rho)
-        r_meas = ((rho + load.attach_height) * math.radians(0.2)) ** 2
-        q_proc = np.diag([1e-6, 4e-4])
-        acc_old = self._acc_hist[-3] if len(self._acc_hist) >= 3 else np.zeros(2)
-        acc_mid = self._acc_hist[-2] if len(self._acc_hist) >= 2 else np.zeros(2)
-        s_out, sd_out = np.zeros(2), np.zeros(2)
-        for a in range(2):
-            # disturbance as input: the pendulum's equilibrium at the static wind offset
-            x = phi_m @ self._kf_x[a] + gam * (w2 * s_ss[a] - acc_old[a])
-            p = phi_m @ self._kf_p[a] @ phi_m.T + q_proc
+        r_meas = (rho * self.rope_sigma) ** 2 + 1e-6
+        for axis in range(2):
+            phi, _ = self._observer_matrices(float(old[0][0]), float(old[1][0]), axis)
+            p = phi @ self._kf_p[axis] @ phi.T + self._process_noise
             gain = p[:, 0] / (p[0, 0] + r_meas)
-            x = x + gain * (y[a] - x[0])
-            p = p - np.outer(gain, p[0, :])
-            self._kf_x[a], self._kf_p[a] = x, p
-            # to now (the last period's acceleration), then one period ahead (this one's)
-            x = phi_m @ x + gam * (w2 * s_ss[a] - acc_mid[a])
-            x = phi_m @ x + gam * (w2 * s_ss[a] - acc_now[a])
-            s_out[a], sd_out[a] = x
-        self._q, self._qd = q1, qd1
-        return q1.copy(), qd1.copy(), s_out, sd_out
+            x[:, axis] = x[:, axis] + gain * (y[axis] - x[0, axis])
+            self._kf_p[axis] = p - np.outer(gain, p[0, :])
+        self._kf_x = x
+        # to now through the recorded periods, then ahead through the commands already given
+        for j in range(k - ls, k):
+            x = self._observer_step(x, recorded(j))
+        q, qd = self._q.copy(), self._qd.copy()
+        for j in range(k, k + ld):
+            q, qd, record = self._period(q, qd, applied(j), drag, damping)
+            x = self._observer_step(x, record)
+        return q, qd, x[0] + x[2], x[1] + x[3]

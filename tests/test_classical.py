@@ -108,3 +108,71 @@ def test_reference_hoists_first_and_lowers_last() -> None:
     down = plan_reference(np.array([0.0, 10.0, th, 3.0]), np.array([-5.0, 8.0, 1.5]), load, CRANE)
     first = int(np.argmax(np.abs(down.qd[:, 3]) > 0))
     assert first > 0.3 * down.end and np.all(down.qd[first:, 3] >= -1e-12)  # lowers late, only down
+
+
+@pytest.mark.parametrize("load", LOADS)
+@pytest.mark.parametrize("rho", [1.0, 5.0, 20.0])
+def test_observer_model_has_the_compound_pendulums_modes(load: LoadParams, rho: float) -> None:
+    """The observer's double pendulum (undamped) swings at the compound pendulum's frequencies: its
+    sway mode is the period of shaping.pendulum_period in each plane (x: radial, y: tangential at the
+    start heading); the disturbance state is a free integrator."""
+    from agents.classical_model import observer_model
+    from agents.shaping import pendulum_period
+
+    for axis, plane in ((0, "radial"), (1, "tangential")):
+        a, b = observer_model(rho, load, 0.0, CRANE.gravity, axis)
+        omegas = np.sort(np.abs(np.linalg.eigvals(a[:4, :4]).imag))
+        assert np.all(np.abs(np.linalg.eigvals(a[:4, :4]).real) < 1e-9)  # undamped: no growth, no decay
+        period = pendulum_period(rho, load, CRANE.gravity, plane)
+        assert np.min(np.abs(omegas - 2 * math.pi / period)) < 1e-6 * (2 * math.pi / period)
+        assert b[1, 0] == 1.0 and np.all(a[4] == 0.0)
+
+
+def test_observer_model_is_the_simple_pendulum_without_an_attachment_offset() -> None:
+    from agents.classical_model import observer_model
+
+    load = LoadParams(mass=2000.0, length=2.0, width=1.0, height=2.0, attach_height=0.0)
+    a, _ = observer_model(8.0, load, 0.0, 9.81, 0)
+    assert a[1, 0] == pytest.approx(-9.81 / 8.0) and a[1, 2] == 0.0 and a[3, 0] == 0.0
+
+
+def test_observer_tracks_c_on_the_noisy_track() -> None:
+    """Passively (a shaped open-loop agent drives), the LQR's noisy-track observer estimates C's
+    offset from the tip and its rate for the period ahead from the delayed, noisy rope angle, far
+    better than the rope angle's own reading would: checked against the true state in info."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401
+    from agents import load_agent
+    from agents.lqr import LQRAgent
+
+    env = gym.make("CraneWindNoisy-v0")
+    driver, lqr = load_agent("direct_zv"), LQRAgent()
+    estimates: list[tuple[np.ndarray, ...]] = []
+    original = lqr._estimate
+
+    def spy(*args: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        out = original(*args)  # type: ignore[arg-type]
+        estimates.append(out)
+        return out
+
+    lqr._estimate = spy  # type: ignore[method-assign]
+    obs, info = env.reset(seed=1001)
+    err_s, err_v, true_v = [], [], []
+    for _ in range(600):
+        lqr.act(obs, info)
+        action = np.clip(np.asarray(driver.act(obs, info), dtype=float), -1.0, 1.0)
+        lqr._commands[-1] = action  # the observer must know the command that was really given
+        obs, _, term, trunc, info = env.step(action)
+        _, _, s, sd = estimates[-1]
+        tip = lqr._tip(np.asarray(info["joints"]), np.asarray(info["joint_velocities"]))
+        err_s.append(s - (np.asarray(info["load_com"])[:2] - tip[:2]))
+        v = np.asarray(info["load_velocity"])[:2] - tip[3:5]
+        err_v.append(sd - v)
+        true_v.append(v)
+        assert not (term or trunc)
+    env.close()
+    rms_s, rms_v = np.sqrt(np.mean(np.square(err_s))), np.sqrt(np.mean(np.square(err_v)))
+    # measured 0.025 m and 0.49 of the rate; with one mean inertia for both axes 0.037 m and 0.77
+    assert rms_s < 0.03, rms_s  # m
+    assert rms_v < 0.6 * np.sqrt(np.mean(np.square(true_v))), (rms_v, np.sqrt(np.mean(np.square(true_v))))
