@@ -45,6 +45,7 @@ from .shaping import pendulum_period
 
 __all__ = [
     "DEFAULT_WEIGHTS",
+    "STORM_WEIGHTS",
     "LQRWeights",
     "ReferencePlan",
     "axis_model",
@@ -87,6 +88,9 @@ class LQRWeights:
 
 
 DEFAULT_WEIGHTS = LQRWeights()
+#: Stiffer on C's position and freer in the tip's acceleration: the gusts of a strong wind push the
+#: load about more than a calm-air design rejects (selection seeds, storm track: 6/20 -> 12/20).
+STORM_WEIGHTS = LQRWeights(c=0.08, u=0.4)
 
 
 def sway_omega2(rope_length: float, load: LoadParams, gravity: float = 9.81) -> float:

@@ -39,6 +39,7 @@ Tuned on the selection seeds 1000–1999 only.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -52,6 +53,7 @@ from crane_env.physics.rotation import wrap_angle
 from .base import check_action, observed_load
 from .classical_model import (
     DEFAULT_WEIGHTS,
+    STORM_WEIGHTS,
     LQRWeights,
     ReferencePlan,
     discrete_observer_model,
@@ -92,7 +94,10 @@ class LQRAgent:
         self,
         crane: CraneParams | None = None,
         weights: LQRWeights = DEFAULT_WEIGHTS,
-        wind_time_constant: float = 0.3,
+        storm_weights: LQRWeights | None = STORM_WEIGHTS,
+        storm_schedule: tuple[float, float] = (10.0, 20.0),
+        mean_wind_time_constant: float = 10.0,
+        wind_time_constant: float = 0.0,
         null_gain: float = 0.3,
         height_gain: float = 0.6,
         integral_limit: float = 1.0,
@@ -106,6 +111,9 @@ class LQRAgent:
     ) -> None:
         self.crane = crane or CraneParams()
         self.weights = weights
+        self.storm_weights = storm_weights
+        self.storm_schedule = storm_schedule
+        self.mean_wind_time_constant = mean_wind_time_constant
         self.wind_time_constant = wind_time_constant
         self.null_gain = null_gain
         self.height_gain = height_gain
@@ -129,6 +137,7 @@ class LQRAgent:
         self._phi = 0.0
         self._integral = np.zeros(2)
         self._wind = np.zeros(2)
+        self._mean_wind = np.zeros(2)
         self._noisy = False
         self._load = LoadParams()
         # noisy track: drive model and Kalman filter
@@ -160,6 +169,22 @@ class LQRAgent:
         qdd = dv / dt
         return q + (qd + 0.5 * dv) * dt, qd + dv, qdd
 
+    def _scheduled_weights(self) -> LQRWeights:
+        """The weights for the mean wind: ``weights`` below the schedule's first speed (m/s), the
+        stiffer ``storm_weights`` above its second, interpolated in five steps between (the gains
+        are cached per weight set)."""
+        if self.storm_weights is None:
+            return self.weights
+        lo, hi = self.storm_schedule
+        speed = float(np.hypot(*self._mean_wind))
+        level = round(4.0 * min(max((speed - lo) / (hi - lo), 0.0), 1.0)) / 4.0
+        if level == 0.0:
+            return self.weights
+        if level == 1.0:
+            return self.storm_weights
+        calm, storm = dataclasses.astuple(self.weights), dataclasses.astuple(self.storm_weights)
+        return LQRWeights(*(a + level * (b - a) for a, b in zip(calm, storm, strict=True)))
+
     def _area(self, wind: np.ndarray, heading: np.ndarray) -> float:
         """Projected area (m²) of the upright box for the horizontal wind ``wind``."""
         speed = float(np.hypot(*wind))
@@ -188,6 +213,7 @@ class LQRAgent:
         # wind feed-forward: low-pass of the anemometer
         alpha = dt / (self.wind_time_constant + dt)
         self._wind += alpha * (obs[_WIND] - self._wind)
+        self._mean_wind += dt / (self.mean_wind_time_constant + dt) * (obs[_WIND] - self._mean_wind)
         heading = (
             obs[_BODY_X][:2] if not self._noisy and np.any(obs[_BODY_X][:2] != 0) else np.array([1.0, 0.0])
         )
@@ -219,7 +245,7 @@ class LQRAgent:
         dsd = sd - plan.sway_rate[i]
         if k >= plan.end:
             self._integral = np.clip(self._integral + c * dt, -self.integral_limit, self.integral_limit)
-        gain = lqr_gain(omega2, damping, dt, self.weights)
+        gain = lqr_gain(omega2, damping, dt, self._scheduled_weights())
         u = np.array([-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)])
         accel = plan.tip_acceleration[i] + u
         v_des = tip[3:5] + accel * dt
@@ -278,6 +304,7 @@ class LQRAgent:
         self._phi = float(joints[0])
         self._q, self._qd = joints.copy(), np.zeros(4)
         self._wind = obs[_WIND].astype(float).copy()
+        self._mean_wind = self._wind.copy()
         self._plan = plan_reference(joints, target, self._load, crane, self.speed_margin, self.accel_margin)
         if self._noisy:
             self._kf_x[0] = self._rope_offset(obs, float(joints[3]))

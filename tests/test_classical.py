@@ -10,6 +10,9 @@ import pytest
 import scipy.linalg
 
 from agents.classical_model import (
+    DEFAULT_WEIGHTS,
+    STORM_WEIGHTS,
+    LQRWeights,
     axis_model,
     closed_loop_eigenvalues,
     discrete_axis_model,
@@ -34,12 +37,31 @@ def _closed_loop(omega2: float, damping: float) -> tuple[np.ndarray, np.ndarray,
     return phi, gamma, lqr_gain(omega2, damping, DT)
 
 
+def _scheduled_weight_sets() -> list[LQRWeights]:
+    """Every weight set the wind schedule can pick (calm, the three steps between, storm)."""
+    from agents.lqr import LQRAgent
+
+    agent = LQRAgent()
+    out = []
+    for speed in (0.0, 12.5, 15.0, 17.5, 25.0):
+        agent._mean_wind = np.array([speed, 0.0])
+        out.append(agent._scheduled_weights())
+    return out
+
+
+def test_the_wind_schedule_goes_from_the_calm_to_the_storm_design() -> None:
+    sets = _scheduled_weight_sets()
+    assert sets[0] == DEFAULT_WEIGHTS and sets[-1] == STORM_WEIGHTS
+    assert [w.c for w in sets] == sorted((w.c for w in sets), reverse=True) and len(set(sets)) == 5
+
+
 @pytest.mark.parametrize("load", LOADS)
 def test_closed_loop_is_stable_over_rope_length_and_load(load: LoadParams) -> None:
-    for rho in np.linspace(CRANE.winch_limits[0], CRANE.winch_limits[1], 25):
-        for damping in (0.0, 0.05, 0.3):  # aerodynamic damping b (1/s): calm to a light box in a storm
-            eig = closed_loop_eigenvalues(sway_omega2(float(rho), load), damping, DT)
-            assert np.max(np.abs(eig)) < 1.0 - 1e-4, (rho, damping, eig)
+    for weights in _scheduled_weight_sets():
+        for rho in np.linspace(CRANE.winch_limits[0], CRANE.winch_limits[1], 25):
+            for damping in (0.0, 0.05, 0.3):  # aerodynamic damping b (1/s): calm to a light box in a storm
+                eig = closed_loop_eigenvalues(sway_omega2(float(rho), load), damping, DT, weights)
+                assert np.max(np.abs(eig)) < 1.0 - 1e-4, (weights, rho, damping, eig)
 
 
 def test_converges_on_the_linear_pendulum() -> None:
