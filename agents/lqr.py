@@ -47,6 +47,7 @@ import numpy as np
 
 from crane_env import CraneParams, LoadParams
 from crane_env.envs.contract import OBSERVATION
+from crane_env.physics.actuators import plan_joint
 from crane_env.physics.kinematics import tip_state
 from crane_env.physics.rotation import wrap_angle
 
@@ -95,7 +96,7 @@ class LQRAgent:
         crane: CraneParams | None = None,
         weights: LQRWeights = DEFAULT_WEIGHTS,
         storm_weights: LQRWeights | None = STORM_WEIGHTS,
-        storm_schedule: tuple[float, float] = (10.0, 20.0),
+        storm_schedule: tuple[float, float] = (0.05, 0.25),
         mean_wind_time_constant: float = 10.0,
         wind_time_constant: float = 0.0,
         null_gain: float = 0.3,
@@ -128,6 +129,7 @@ class LQRAgent:
         self._process_noise = np.diag([0.0, qa * qa, 0.0, qe * qe, qd * qd])
         self._vmax = np.asarray(self.crane.max_speeds, dtype=float)
         self._amax = np.asarray(self.crane.max_accelerations, dtype=float)
+        self._limits = np.asarray(self.crane.limits, dtype=float)
         self.reset()
 
     # --- episode state -----------------------------------------------------------------------
@@ -163,21 +165,41 @@ class LQRAgent:
     def _drive(
         self, q: np.ndarray, qd: np.ndarray, command: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One period of the drives: (q, q̇, q̈) after following the normalised ``command``."""
+        """One period of the drives: (q, q̇, q̈) after following the normalised ``command``, with the
+        drives' own rate limits and joint-limit braking (:func:`crane_env.physics.actuators.plan_joint`:
+        a drive model that ignores the limits drifts past a joint parked on its bound)."""
         dt = self.crane.control_period
-        dv = np.clip(command * self._vmax - qd, -self._amax * dt, self._amax * dt)
-        qdd = dv / dt
-        return q + (qd + 0.5 * dv) * dt, qd + dv, qdd
+        qdd = np.array(
+            [
+                plan_joint(
+                    float(q[j]),
+                    float(qd[j]),
+                    float(command[j]),
+                    float(self._vmax[j]),
+                    float(self._amax[j]),
+                    float(self._limits[j, 0]),
+                    float(self._limits[j, 1]),
+                    dt,
+                )
+                for j in range(4)
+            ]
+        )
+        return q + (qd + 0.5 * qdd * dt) * dt, qd + qdd * dt, qdd
 
-    def _scheduled_weights(self) -> LQRWeights:
-        """The weights for the mean wind: ``weights`` below the schedule's first speed (m/s), the
-        stiffer ``storm_weights`` above its second, interpolated in five steps between (the gains
-        are cached per weight set)."""
+    def _blocked(self, joint: int, value: float, direction: float) -> bool:
+        """Whether ``joint`` at ``value`` is within 1 % of its range of the bound that ``direction`` moves it to."""
+        lo, hi = self._limits[joint]
+        margin = 0.01 * (hi - lo)
+        return bool((direction > 0 and value >= hi - margin) or (direction < 0 and value <= lo + margin))
+
+    def _scheduled_weights(self, mean_drag: float) -> LQRWeights:
+        """The weights for the mean wind's drag per mass on the load ``mean_drag`` (m/s²): ``weights``
+        below the schedule's first value, the stiffer ``storm_weights`` above its second,
+        interpolated in five steps between (the gains are cached per weight set)."""
         if self.storm_weights is None:
             return self.weights
         lo, hi = self.storm_schedule
-        speed = float(np.hypot(*self._mean_wind))
-        level = round(4.0 * min(max((speed - lo) / (hi - lo), 0.0), 1.0)) / 4.0
+        level = round(4.0 * min(max((mean_drag - lo) / (hi - lo), 0.0), 1.0)) / 4.0
         if level == 0.0:
             return self.weights
         if level == 1.0:
@@ -245,7 +267,10 @@ class LQRAgent:
         dsd = sd - plan.sway_rate[i]
         if k >= plan.end:
             self._integral = np.clip(self._integral + c * dt, -self.integral_limit, self.integral_limit)
-        gain = lqr_gain(omega2, damping, dt, self._scheduled_weights())
+        mean_speed = float(np.hypot(*self._mean_wind))
+        mean_area = self._area(self._mean_wind, heading)
+        mean_drag = 0.5 * crane.air_density * load.drag_coefficient * mean_area * mean_speed**2 / load.mass
+        gain = lqr_gain(omega2, damping, dt, self._scheduled_weights(mean_drag))
         u = np.array([-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)])
         accel = plan.tip_acceleration[i] + u
         v_des = tip[3:5] + accel * dt
@@ -277,6 +302,11 @@ class LQRAgent:
         delta = v_rad - (qd_ref[1] * st + r * ct * qd_ref[2])
         w_r, w_t = self._vmax[1] * st, self._vmax[2] * r * ct
         share = w_r / (w_r + w_t)
+        # a joint parked on its bound cannot take its share: the other one takes all of it
+        if self._blocked(1, q[1], delta) and not self._blocked(2, th, delta * ct):
+            share = 0.0
+        elif self._blocked(2, th, delta * ct) and not self._blocked(1, q[1], delta):
+            share = 1.0
         dr = qd_ref[1] + share * delta / st
         dth = qd_ref[2] + (1.0 - share) * delta / (r * ct)
         # the redundancy: pull (r, θ) toward the reference along the null space of the radial speed

@@ -43,9 +43,8 @@ def _scheduled_weight_sets() -> list[LQRWeights]:
 
     agent = LQRAgent()
     out = []
-    for speed in (0.0, 12.5, 15.0, 17.5, 25.0):
-        agent._mean_wind = np.array([speed, 0.0])
-        out.append(agent._scheduled_weights())
+    for drag in (0.0, 0.1, 0.15, 0.2, 0.4):  # mean drag per mass (m/s²)
+        out.append(agent._scheduled_weights(drag))
     return out
 
 
@@ -198,3 +197,34 @@ def test_observer_tracks_c_on_the_noisy_track() -> None:
     # measured 0.025 m and 0.49 of the rate; with one mean inertia for both axes 0.037 m and 0.77
     assert rms_s < 0.03, rms_s  # m
     assert rms_v < 0.6 * np.sqrt(np.mean(np.square(true_v))), (rms_v, np.sqrt(np.mean(np.square(true_v))))
+
+
+def test_the_drive_model_stops_on_the_joint_limits_as_the_drives_do() -> None:
+    """The noisy-track drive model is the drives' own (crane_env.physics.actuators): a telescope driven
+    out at full speed parks on its bound, it does not drift past it."""
+    from agents.lqr import LQRAgent
+
+    agent = LQRAgent()
+    q, qd = np.array([0.0, 19.0, 1.0, 5.0]), np.zeros(4)
+    for _ in range(100):
+        q, qd, _ = agent._drive(q, qd, np.array([0.0, 1.0, 0.0, 0.0]))
+    assert q[1] == pytest.approx(CRANE.limits[1][1], abs=1e-9) and qd[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_joint_on_its_bound_hands_the_radial_motion_to_the_other() -> None:
+    from agents.lqr import LQRAgent
+
+    agent = LQRAgent()
+    start, target = np.array([0.0, 20.0, 1.0, 5.0]), np.array([18.0, 0.0, 3.0])
+    plan = plan_reference(start, target, LoadParams(), CRANE)
+    tip = agent._tip(start, np.zeros(4))
+
+    def command() -> np.ndarray:  # 1 m/s radially out (φ = 0: along x)
+        return agent._joint_command(start, tip, np.array([1.0, 0.0]), plan, 0, 1, com_z=float(plan.com[0, 2]))
+
+    out = command()
+    assert abs(out[1]) < 1e-3 and out[2] > 0.0  # the telescope on its 20 m bound takes no share: the luff all
+    agent._limits = np.array(agent._limits)
+    agent._limits[1, 1] = 30.0  # with room to telescope, both share the motion
+    both = command()
+    assert both[1] > 0.5 and 0.0 < both[2] < out[2]
