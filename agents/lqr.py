@@ -4,7 +4,7 @@ Block diagram (per horizontal world axis x, y; the winch keeps C's height on the
 
     target ─► point_time_bound ─► ZV-shaped joint reference ─► (tip, reference pendulum, a_ref)
                                                                      │
-    anemometer ─► low-pass ─► drag d = ½ρC_D A|W|W/m ─► static offset s_ss = (ρ+h)·d/g
+    anemometer ─► drag d = ½ρC_D A|W|W/m ─► static offset s_ss = (ρ+h)·d/g;  its 10 s mean ─► K's weights
                                                                      ▼
     observation ─► [Kalman filter, noisy track] ─► z = (C − C_ref, Ċ − Ċ_ref, s − s_ref − s_ss,
                                                        ṡ − ṡ_ref, ∫(C − C_ref)) ─► u = a_ref − K(ρ, b)·z
@@ -30,9 +30,9 @@ late, the box rocking on its attachment, which it cannot see, and an unexplained
 to the period in which the command acts (a Smith predictor) before applying the LQR. The box is
 assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia.
 Why the double pendulum: the rope angle's rate is dominated by the box's fast rocking, which moves
-C little; feeding it back as C's velocity (a simple-pendulum filter) makes the loop excite that mode
-— the true-state controller run on C offset from the rope angle and its rate falls from 17/20 to 8/20
-successes on pick_and_place selection seeds 1000–1019.
+C little; a simple-pendulum filter feeds it back as C's velocity and the loop excites that mode
+(``tests/test_classical.py::test_observer_tracks_c_on_the_noisy_track``: 0.025 m and 0.49 of C's
+rate with the box's per-axis inertia, 0.037 m and 0.77 with one mean inertia).
 
 Tuned on the selection seeds 1000–1999 only.
 """
@@ -81,12 +81,22 @@ class LQRAgent:
 
     Args:
         crane: the crane's nominal parameters.
-        weights: the LQR weights (:class:`~agents.classical_model.LQRWeights`).
-        wind_time_constant: low-pass of the anemometer before the feed-forward (s).
+        weights: the LQR weights (:class:`~agents.classical_model.LQRWeights`) in light wind.
+        storm_weights: the weights in strong wind (None: ``weights`` always).
+        storm_schedule: the mean drag per mass on the load (m/s²) below which ``weights`` and above
+            which ``storm_weights`` apply (interpolated between): the schedule on load mass, area
+            and wind.
+        mean_wind_time_constant: low-pass of the anemometer for the schedule's mean wind (s).
+        wind_time_constant: low-pass of the anemometer before the feed-forward (s; 0: none).
         null_gain: pull of the telescope/luff redundancy toward the reference pose (1/s).
         height_gain: winch feedback on C's height error (1/s).
         integral_limit: anti-windup bound of ∫c (m·s).
         speed_margin, accel_margin: fractions of the drive limits the reference uses.
+        rope_sigma: the rope-angle sensor's σ the noisy-track filter assumes (rad).
+        process_noise: the filter's process noise per period on ȧ, ė (m/s) and d (m/s²).
+        sensor_delay_steps, dead_time_steps: the rope sensor's latency and the drives' dead time
+            the noisy-track filter assumes (control periods).
+        per_axis: the box's rocking inertia per world axis (start heading) rather than one mean.
     """
 
     name: str = "lqr"

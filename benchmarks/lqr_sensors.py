@@ -1,0 +1,97 @@
+"""What the noisy track's sensors cost the LQR: the same selection episodes with the sensors' errors
+taken away one group at a time.
+
+Variants (all on ``CraneWindNoisy-v0``, the same seeds, the same tasks, loads and wind):
+
+* ``realistic``: the track as it is (MODEL.md §9);
+* ``no_noise``: every σ 0 (encoders, rope angle, anemometer); the rope angle still 0.1 s late, the
+  anemometer still a 1 s mean, the 0.1 s dead time still there;
+* ``no_noise_no_delay``: also no latency and no dead time (the controller told so): what is left is
+  the measurement itself, the rope angle instead of the box's state (C's velocity, axes, ω);
+
+and, for reference, ``pick_and_place``: the same episodes with the true state observed. Seeds are
+selection seeds (1000–1999) by default: this is a design tool, it never looks at evaluation seeds.
+
+    python benchmarks/lqr_sensors.py [--episodes 20] [--seed 1000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import crane_env  # noqa: F401  (registers the tracks)
+from agents.benchmark.runner import run_episode
+from agents.benchmark.tracks import SELECTION_SEEDS
+from agents.lqr import LQRAgent
+from crane_env.envs.sensors import SensorParams
+
+_SILENT = {
+    "joint_angle_sigma": 0.0,
+    "joint_length_sigma": 0.0,
+    "rope_angle_sigma": 0.0,
+    "anemometer_sigma": 0.0,
+}
+#: variant -> (env id, env kwargs, LQRAgent kwargs)
+VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
+    "realistic": ("CraneWindNoisy-v0", {}, {}),
+    "no_noise": ("CraneWindNoisy-v0", {"sensors": SensorParams(**_SILENT)}, {}),
+    "no_noise_no_delay": (
+        "CraneWindNoisy-v0",
+        {"sensors": SensorParams(**_SILENT, rope_angle_latency=0.0, dead_time=0.0)},
+        {"sensor_delay_steps": 0, "dead_time_steps": 0},
+    ),
+    "pick_and_place": ("CraneWindPickPlace-v0", {}, {}),
+}
+
+
+def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]:
+    variant, seed = job
+    env_id, env_kwargs, agent_kwargs = VARIANTS[variant]
+    env = gym.make(env_id, **env_kwargs)
+    record = run_episode(env, LQRAgent(**agent_kwargs), seed, track=variant, agent_name="lqr")
+    env.close()
+    m = record.metrics
+    return variant, seed, bool(m.success), m.settle_excess, m.final_error, m.residual_amplitude
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per variant (default 20)")
+    parser.add_argument("--seed", type=int, default=1000, help="first seed (default 1000, selection seeds)")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
+    seeds = range(args.seed, args.seed + args.episodes)
+    if seeds[0] < SELECTION_SEEDS.start or seeds[-1] >= SELECTION_SEEDS.stop:
+        parser.error(
+            f"--seed: the seeds must be selection seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1}"
+        )
+    start = time.perf_counter()
+    jobs = [(v, s) for v in VARIANTS for s in seeds]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(_episode, jobs))
+    print(f"LQR, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
+    print("| variant | success | median t_s − T* | median final error | median residual oscillation |")
+    print("| --- | --- | --- | --- | --- |")
+    for variant in VARIANTS:
+        mine = [r for r in rows if r[0] == variant]
+        wins = [r[3] for r in mine if r[2]]
+        excess = f"{np.median(wins):.1f} s" if wins else "–"
+        print(
+            f"| {variant} | {len(wins)}/{len(mine)} | {excess} | {np.median([r[4] for r in mine]):.3f} m "
+            f"| {np.median([r[5] for r in mine]):.3f} m |"
+        )
+    return 0 if all(math.isfinite(r[4]) for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
