@@ -89,7 +89,7 @@ class LQRWeights:
 
 DEFAULT_WEIGHTS = LQRWeights()
 #: Stiffer on C's position and freer in the tip's acceleration: the gusts of a strong wind push the
-#: load about more than a calm-air design rejects (selection seeds, storm track: 6/20 -> 12/20).
+#: load about more than a calm-air design rejects (chosen on selection seeds; README, Classical control).
 STORM_WEIGHTS = LQRWeights(c=0.08, u=0.4)
 
 
@@ -115,13 +115,19 @@ def axis_model(omega2: float, damping: float = 0.0) -> tuple[np.ndarray, np.ndar
     return a, b
 
 
+def _zero_order_hold(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ (n, n), Γ (n,)) of ẋ = A x + B u with u held over ``dt`` (s): the exact discretisation."""
+    n = a.shape[0]
+    m = np.zeros((n + 1, n + 1))
+    m[:n, :n], m[:n, n] = a, b[:, 0]
+    e = scipy.linalg.expm(m * dt)
+    return e[:n, :n], e[:n, n]
+
+
 def discrete_axis_model(omega2: float, damping: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """The exact zero-order-hold discretisation (Φ, Γ) of :func:`axis_model` over ``dt`` (s)."""
-    a, b = axis_model(omega2, damping)
-    m = np.zeros((6, 6))
-    m[:5, :5], m[:5, 5:] = a, b
-    e = scipy.linalg.expm(m * dt)
-    return e[:5, :5], e[:5, 5:]
+    phi, gamma = _zero_order_hold(*axis_model(omega2, damping), dt)
+    return phi, gamma.reshape(5, 1)
 
 
 @functools.lru_cache(maxsize=8192)
@@ -201,11 +207,7 @@ def discrete_observer_model(
     axis: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The zero-order-hold discretisation (Φ, Γ) of :func:`observer_model` over ``dt`` (s)."""
-    a, b = observer_model(rope_length, load, damping, gravity, axis)
-    m = np.zeros((6, 6))
-    m[:5, :5], m[:5, 5:] = a, b
-    e = scipy.linalg.expm(m * dt)
-    return e[:5, :5], e[:5, 5]
+    return _zero_order_hold(*observer_model(rope_length, load, damping, gravity, axis), dt)
 
 
 # --- the reference path ------------------------------------------------------------------------

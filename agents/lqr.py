@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -74,6 +74,16 @@ _SWAY = OBSERVATION.slice("sway")
 _BODY_Z = OBSERVATION.slice("body_z")
 _BODY_X = OBSERVATION.slice("body_x")
 _WIND = OBSERVATION.slice("anemometer")
+
+
+class _Period(NamedTuple):
+    """What the noisy-track observer needs of one control period."""
+
+    rope_length: float  # ρ at its start (m)
+    damping: float  # aerodynamic damping b (1/s)
+    acceleration: np.ndarray  # the tip's horizontal acceleration (m/s², (2,))
+    tip_velocity: np.ndarray  # the tip's horizontal velocity at mid-period (m/s, (2,))
+    drag: np.ndarray  # the anemometer's drag per mass (m/s², (2,))
 
 
 class LQRAgent:
@@ -161,7 +171,7 @@ class LQRAgent:
         self._kf_x = np.zeros((5, 2))
         self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 1, 1))
         # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
-        self._periods: list[tuple[np.ndarray, ...]] = []
+        self._periods: list[_Period] = []
 
     # --- helpers -----------------------------------------------------------------------------
     def _tip(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
@@ -355,13 +365,12 @@ class LQRAgent:
         scale = rho / math.sqrt(1.0 + tx * tx + ty * ty)
         return np.array([tx * scale, ty * scale])
 
-    def _observer_step(self, x: np.ndarray, period: tuple[np.ndarray, ...]) -> np.ndarray:
+    def _observer_step(self, x: np.ndarray, period: _Period) -> np.ndarray:
         """The observer's state (5, 2) advanced over one recorded period (both axes at once)."""
-        rho, damping, u, tip_velocity, drag = period
-        v = drag - u - damping[0] * tip_velocity
+        v = period.drag - period.acceleration - period.damping * period.tip_velocity
         out = np.empty_like(x)
         for axis in range(2):
-            phi, gamma = self._observer_matrices(float(rho[0]), float(damping[0]), axis)
+            phi, gamma = self._observer_matrices(period.rope_length, period.damping, axis)
             out[:, axis] = phi @ x[:, axis] + gamma * v[axis]
         return out
 
@@ -383,21 +392,14 @@ class LQRAgent:
 
     def _period(
         self, q: np.ndarray, qd: np.ndarray, command: np.ndarray, drag: np.ndarray, damping: float
-    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+    ) -> tuple[np.ndarray, np.ndarray, _Period]:
         """One period of the drives from (q, q̇) under ``command``: the joints at its end and the
-        observer's record of it (rope length, damping, tip acceleration, mid-period tip velocity, drag)."""
+        observer's record of it."""
         dt = self.crane.control_period
         q1, qd1, qdd = self._drive(q, qd, command)
         tip = self._tip(q, qd, qdd)
         rho = max(float(q[3]), self.crane.winch_limits[0])
-        record = (
-            np.array([rho]),
-            np.array([damping]),
-            tip[6:8].copy(),
-            tip[3:5] + 0.5 * dt * tip[6:8],
-            drag.copy(),
-        )
-        return q1, qd1, record
+        return q1, qd1, _Period(rho, damping, tip[6:8].copy(), tip[3:5] + 0.5 * dt * tip[6:8], drag.copy())
 
     def _estimate(
         self, obs: np.ndarray, joints: np.ndarray, drag: np.ndarray, damping: float
@@ -419,25 +421,21 @@ class LQRAgent:
             innovation = joints - q1
             self._q = q1 + 0.15 * innovation
             self._qd = qd1 + 0.02 * innovation / dt
-        rest = (
-            np.array([max(float(self._q[3]), self.crane.winch_limits[0])]),
-            np.array([damping]),
-            np.zeros(2),
-            np.zeros(2),
-            drag.copy(),
+        rest = _Period(
+            max(float(self._q[3]), self.crane.winch_limits[0]), damping, np.zeros(2), np.zeros(2), drag
         )
 
-        def recorded(j: int) -> tuple[np.ndarray, ...]:  # period j as recorded (at rest before the first)
+        def recorded(j: int) -> _Period:  # period j as recorded (at rest before the first)
             return self._periods[j] if 0 <= j < len(self._periods) else rest
 
         # Kalman filter on the state at the reading's time t_(k − ls)
         old = recorded(k - ls - 1)
         x = self._observer_step(self._kf_x, old)
-        rho = float(recorded(k - ls)[0][0]) if ls > 0 else float(rest[0][0])
+        rho = recorded(k - ls).rope_length if ls > 0 else rest.rope_length
         y = self._rope_offset(obs, rho)
         r_meas = (rho * self.rope_sigma) ** 2 + 1e-6
         for axis in range(2):
-            phi, _ = self._observer_matrices(float(old[0][0]), float(old[1][0]), axis)
+            phi, _ = self._observer_matrices(old.rope_length, old.damping, axis)
             p = phi @ self._kf_p[axis] @ phi.T + self._process_noise
             gain = p[:, 0] / (p[0, 0] + r_meas)
             x[:, axis] = x[:, axis] + gain * (y[axis] - x[0, axis])
