@@ -46,13 +46,28 @@ from typing import Any
 
 import yaml
 
-from crane_env.envs.tracks import SELECTION_SEEDS, training_seed
+from crane_env.envs.tracks import SELECTION_SEEDS, TRACKS, training_seed
 
 #: The shipped hyperparameter files (rl-zoo3 layout), found through the package, not the repository.
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 ENV_ID = "CraneWind-v0"
+#: The environment ids a YAML block may be keyed by: the four tracks (the native batch) and the mixture
+#: of all of them (``CraneWindMixture-v0``, one track drawn per episode).
+ENV_IDS = (*(t.id for t in TRACKS), "CraneWindMixture-v0")
+#: rl-zoo3's name for the residual wrapper (``vec_env_wrapper``), see :func:`residual_of`.
+RESIDUAL_WRAPPER = "agents.residual.ResidualVecEnv"
 #: Keys of the YAML block that configure this script rather than the algorithm.
-SCRIPT_KEYS = ("policy", "n_envs", "n_timesteps", "normalize", "env_kwargs", "eval_env_kwargs", "residual")
+SCRIPT_KEYS = (
+    "policy",
+    "n_envs",
+    "n_timesteps",
+    "normalize",
+    "env_kwargs",
+    "eval_env_kwargs",
+    "residual",
+    "vec_env_wrapper",
+    "env_id",
+)
 #: Seed offset of the evaluation environments, so they never draw the training episodes' wind.
 #: Seeds must be below this (numpy's limit 2**32, less the offsets of the sub-environments).
 MAX_SEED = 2**31
@@ -113,6 +128,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="after training, benchmark this many stochastic episodes against the replay",
     )
+    p.add_argument(
+        "--max-minutes",
+        type=float,
+        default=None,
+        help="stop learning after this many minutes of wall time (this invocation), then save as at the end",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -136,6 +157,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         value = getattr(args, name)
         if value is not None and value < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+    if args.max_minutes is not None and not (args.max_minutes > 0 and args.max_minutes < float("inf")):
+        p.error(f"--max-minutes must be a positive number, got {args.max_minutes}")
     if not 0 <= args.seed < MAX_SEED:
         p.error(f"--seed must be >= 0 and < 2**31, got {args.seed}")
     return args
@@ -173,13 +196,46 @@ def read_yaml(path: Path) -> Any:
 
 
 def load_hyperparams(path: Path) -> dict[str, Any]:
-    """The CraneWind-v0 block of an rl-zoo3-style YAML file (plain data: no code is evaluated)."""
+    """The block of an rl-zoo3-style YAML file (plain data: no code is evaluated) for one environment
+    id: ``CraneWind-v0`` if the file has it, else the file's only block. The id is returned under the
+    key ``env_id`` (see :func:`make_vec_env`)."""
     blocks = read_yaml(path)
-    if not isinstance(blocks, dict) or ENV_ID not in blocks:
-        raise ValueError(f"config: {path} has no {ENV_ID!r} block")
-    if not isinstance(blocks[ENV_ID], dict):
-        raise ValueError(f"config: {path}: the {ENV_ID!r} block is not a mapping")
-    return dict(blocks[ENV_ID])
+    if not isinstance(blocks, dict) or not blocks:
+        raise ValueError(f"config: {path} has no environment block (e.g. {ENV_ID!r})")
+    if ENV_ID in blocks:
+        env_id = ENV_ID
+    elif len(blocks) == 1:
+        env_id = next(iter(blocks))
+    else:
+        raise ValueError(f"config: {path} has no {ENV_ID!r} block and several others: {list(blocks)}")
+    if env_id not in ENV_IDS:
+        raise ValueError(f"config: {path}: {env_id!r} is not one of this package's environments {ENV_IDS}")
+    if not isinstance(blocks[env_id], dict):
+        raise ValueError(f"config: {path}: the {env_id!r} block is not a mapping")
+    return {**blocks[env_id], "env_id": env_id}
+
+
+def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
+    """The residual set-up of a YAML block, ``{reference: agent name, scale: weight (-)}`` or None: this
+    script's ``residual`` key, or rl-zoo3's ``vec_env_wrapper`` naming :class:`agents.residual.ResidualVecEnv`
+    with its keyword arguments (the spelling ``python -m rl_zoo3.train --conf-file`` understands)."""
+    if hp.get("residual"):
+        residual = dict(hp["residual"])
+    else:
+        wrappers = hp.get("vec_env_wrapper")
+        wrappers = wrappers if isinstance(wrappers, list) else [wrappers] if wrappers else []
+        found = [w for w in wrappers if isinstance(w, dict) and RESIDUAL_WRAPPER in w]
+        other = [w for w in wrappers if not (isinstance(w, dict) and RESIDUAL_WRAPPER in w)]
+        if other:
+            raise ValueError(
+                f"vec_env_wrapper: only {RESIDUAL_WRAPPER} with its arguments is known, got {other}"
+            )
+        if not found:
+            return None
+        residual = dict(found[0][RESIDUAL_WRAPPER] or {})
+    if set(residual) != {"reference", "scale"}:
+        raise ValueError(f"residual: expected the keys reference and scale, got {residual!r}")
+    return residual
 
 
 def check_hyperparams(
@@ -236,15 +292,31 @@ def resolve_schedules(algo_kwargs: dict[str, Any]) -> dict[str, Any]:
 
 
 # --- environments and checkpoints ----------------------------------------------------------------------
-def make_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], residual: dict[str, Any] | None) -> Any:
-    """The native batch of ``n_envs`` environments as an SB3 VecEnv, with episode statistics; with
-    ``residual`` ({reference: agent name, scale: weight (-)}) the policy's actions correct a reference
-    agent's. Sub-environment ``i`` is seeded ``seed + i``."""
-    from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+def make_vec_env(
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    residual: dict[str, Any] | None,
+    env_id: str = ENV_ID,
+) -> Any:
+    """``n_envs`` environments of ``env_id`` as an SB3 VecEnv, with episode statistics: a track's id is
+    the native batch (one numba call a step) with the track's options under ``env_kwargs``; the mixture
+    (``CraneWindMixture-v0``) is one Python env per sub-environment. With ``residual`` ({reference: agent
+    name, scale: weight (-)}) the policy's actions correct a reference agent's. Sub-environment ``i`` is
+    seeded ``seed + i``."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 
     from crane_env.envs.sb3 import CraneWindSB3VecEnv
+    from crane_env.envs.tracks import track
 
-    venv: VecEnv = CraneWindSB3VecEnv(num_envs=n_envs, **env_kwargs)
+    venv: VecEnv
+    if env_id == "CraneWindMixture-v0":
+        from crane_env.envs.mixture import TrackMixtureEnv
+
+        envs = [TrackMixtureEnv(**env_kwargs) for _ in range(n_envs)]  # errors here, not in a thunk
+        venv = DummyVecEnv([lambda e=e: e for e in envs])  # type: ignore[misc]
+    else:
+        venv = CraneWindSB3VecEnv(num_envs=n_envs, **{**track(env_id).kwargs, **env_kwargs})
     venv.seed(seed)
     if residual:
         from .residual import ResidualVecEnv
@@ -390,6 +462,15 @@ def _previous_evaluations(path: Path) -> dict[str, Any] | None:
     return history
 
 
+def _earlier_wall_time(path: Path) -> float:
+    """The ``wall_time_s`` (s) an earlier invocation wrote to ``run.json``, 0 if none is readable."""
+    try:
+        value = json.loads(path.read_text()).get("wall_time_s", 0.0)
+    except (OSError, ValueError, AttributeError):
+        return 0.0
+    return float(value) if isinstance(value, (int, float)) else 0.0
+
+
 def _check_out(out: Path) -> None:
     """ValueError unless the run folder ``out`` is (or can be made) a folder this process can write."""
     if out.exists() and not out.is_dir():
@@ -439,6 +520,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if n_envs < 1 or total < 1:
             raise ValueError(f"n_envs and n_timesteps must be >= 1, got {n_envs} and {total}")
         algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})
+        residual = residual_of(hp)
         _check_out(out)
     except ValueError as err:
         parser.error(str(err))
@@ -446,16 +528,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(1)  # the envs use the other core; small MLPs gain nothing from more
 
     # --- environments: training batch and a separate evaluation batch on the paper scenario -------
-    residual = hp.get("residual")  # {reference: agent name, scale: weight of the policy's correction}
+    # {reference: agent name, scale: weight of the policy's correction}, or None
+    env_id = hp["env_id"]
     # the seed protocol (MODEL.md §9): training envs from their own range, the evaluation that keeps
     # the best model (a choice between models) on selection seeds, never on evaluation seeds
     train_seed = training_seed(args.seed)
     eval_seed = SELECTION_SEEDS.start
     try:
-        train_env = make_vec_env(n_envs, train_seed, dict(hp.get("env_kwargs") or {}), residual)
-        eval_env = make_vec_env(
-            min(args.eval_episodes, 8), eval_seed, dict(hp.get("eval_env_kwargs") or {}), residual
-        )
+        env_kwargs = dict(hp.get("env_kwargs") or {})
+        train_env = make_vec_env(n_envs, train_seed, env_kwargs, residual, env_id)
+        eval_kwargs = dict(hp["eval_env_kwargs"]) if hp.get("eval_env_kwargs") is not None else env_kwargs
+        eval_env = make_vec_env(min(args.eval_episodes, 8), eval_seed, eval_kwargs, residual, env_id)
     except (TypeError, ValueError) as err:  # an unknown or invalid environment option, a bad reference
         parser.error(f"{config_path} (env_kwargs, eval_env_kwargs or residual): {err}")
     norm = hp.get("normalize") or {}
@@ -545,6 +628,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 atomic_save(evaluations, lambda tmp: os.replace(evaluations_tmp, tmp))
             return go_on
 
+    class WallClock(BaseCallback):
+        """Stop learning once ``--max-minutes`` of wall time have passed (checked every batch step)."""
+
+        def _on_step(self) -> bool:
+            return args.max_minutes is None or time.time() - start < 60.0 * args.max_minutes
+
     checkpoint = Checkpoint(max(1, args.checkpoint_freq // n_envs))  # callback calls: one per batch step
     evaluation = FixedSeedEval(
         eval_env,
@@ -593,6 +682,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the options this run parsed, also when called as main(argv) (e.g. by a sweep's trial)
         "command": shlex.join(["train.py", *(sys.argv[1:] if argv is None else argv)]),
     }
+    # the run's wall time counts the earlier invocations' too (read before run.json is rewritten)
+    earlier_wall = _earlier_wall_time(out / "run.json") if resumed is not None else 0.0
     _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
 
     # --- learn: Ctrl-C saves a checkpoint that --resume picks up ------------------------------------
@@ -601,7 +692,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         model.learn(
             remaining,
-            callback=CallbackList([checkpoint, evaluation]),
+            callback=CallbackList([checkpoint, evaluation, WallClock()]),
             progress_bar=not args.no_progress,
             reset_num_timesteps=resumed is None,
             tb_log_name=args.algo,
@@ -612,7 +703,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume"
         )
         return 130
-    wall = time.time() - start  # s
+    wall = time.time() - start  # s, this invocation
+    wall += earlier_wall
 
     # --- save ---------------------------------------------------------------------------------------
     atomic_save(out / "final_model.zip", model.save)

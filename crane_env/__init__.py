@@ -25,6 +25,9 @@ for _track in TRACKS:  # the four tracks of MODEL.md §9, same spaces, one entry
             max_episode_steps=900,
             kwargs=dict(_track.kwargs),
         )
+if "CraneWindMixture-v0" not in _registry:  # a track drawn per episode: training for all four
+    # no TimeLimit: each track's env truncates itself after its max_episode_steps (900)
+    _register(id="CraneWindMixture-v0", entry_point="crane_env.envs.mixture:TrackMixtureEnv")
 
 __all__ = [
     "JOINT_NAMES",

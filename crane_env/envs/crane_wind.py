@@ -187,7 +187,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     the ground, the target redrawn until the task's bound T* is at most 45 s. ``info["time_bound"]``
     is T* (s, :mod:`crane_env.envs.time_bound`). The four tracks of MODEL.md §9 are registered ids
     over this class (:data:`crane_env.envs.tracks.TRACKS`): ``CraneWind-v0`` (paper),
-    ``CraneWindPickPlace-v0``, ``CraneWindNoisy-v0`` (realistic sensors) and ``CraneWindStorm-v0``.
+    ``CraneWindPickPlace-v0``, ``CraneWindNoisy-v0`` (realistic sensors) and ``CraneWindStorm-v0``;
+    ``CraneWindMixture-v0`` draws one of the four per episode (:mod:`crane_env.envs.mixture`), the
+    training distribution of a controller for all of them.
 
     All randomness comes from ``np_random``: a reset draws the load (with ``randomize_load``), the
     poses, the mean wind and three 64-bit seeds, of the turbulence, the gust and the sensor-noise
@@ -245,6 +247,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
       draws three stream seeds instead of two, so a seeded env's later episodes differ from before.
       ``info["time_bound"]``; ``scenario="random"`` is now ``"pick_and_place"`` with T* ≤ 45 s; an
       invalid initial state ends on the first step instead of raising; stepping after the end warns.
+    * v0, generalists (issue #12): a new id, ``CraneWindMixture-v0`` (a track drawn per episode, with
+      ``info["track"]``); the tracks themselves, the spaces and the reward are unchanged, so every
+      trained model still applies. The reward and the observation were kept: the previous action the
+      action-change term compares with is observed since the tracks version, and the generalists'
+      reference (the LQR) has integral action on C's position against a steady error.
     """
 
     # gymnasium declares metadata as a plain attribute, not a ClassVar

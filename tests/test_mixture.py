@@ -1,0 +1,240 @@
+"""CraneWindMixture-v0 (crane_env.envs.mixture): one track drawn per episode, seeded, the tracks' own
+episodes unchanged; and the generalist training on it, through train.py and through rl-zoo3."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import crane_env  # noqa: F401  (registers the ids)
+from agents import training
+from crane_env.envs import CraneWindEnv
+from crane_env.envs.mixture import ALL_TRACKS, TrackMixtureEnv
+from crane_env.envs.tracks import track
+
+ROOT = Path(__file__).resolve().parent.parent
+GENERALIST_CONFIGS = ("ppo_generalist.yml", "sac_generalist.yml", "ppo_plain_generalist.yml")
+
+
+def _rollout(env: gym.Env, seed: int, steps: int) -> tuple[list[str], np.ndarray]:
+    """The tracks and observations of a few episodes of ``steps`` steps under a fixed action sequence."""
+    rng = np.random.default_rng(7)
+    tracks, obs_all = [], []
+    obs, info = env.reset(seed=seed)
+    for _ in range(3):
+        tracks.append(info["track"])
+        for _ in range(steps):
+            obs, _, term, trunc, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+            obs_all.append(obs)
+            if term or trunc:
+                break
+        obs, info = env.reset()
+    return tracks, np.array(obs_all)
+
+
+def test_the_same_seed_gives_bitwise_the_same_tracks_and_trajectories() -> None:
+    a = _rollout(gym.make("CraneWindMixture-v0"), 11, 40)
+    b = _rollout(gym.make("CraneWindMixture-v0"), 11, 40)
+    c = _rollout(gym.make("CraneWindMixture-v0"), 12, 40)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[1], c[1])
+
+
+def test_tracks_are_drawn_with_their_weights() -> None:
+    env = TrackMixtureEnv()
+    counts = dict.fromkeys(ALL_TRACKS, 0)
+    env.reset(seed=0)
+    n = 400
+    for _ in range(n):
+        counts[env.reset()[1]["track"]] += 1
+    # binomial(400, 1/4): sd 8.7; 4.5 sd either side
+    assert all(61 <= c <= 139 for c in counts.values()), counts
+    weighted = TrackMixtureEnv(tracks=("paper", "storm"), weights=(3.0, 1.0))
+    weighted.reset(seed=1)
+    storm = sum(weighted.reset()[1]["track"] == "storm" for _ in range(n))
+    assert 65 <= storm <= 135, storm  # 100 expected, sd 8.7
+
+
+def test_an_episode_is_the_tracks_own_episode() -> None:
+    """The mixture only chooses: its episode equals the track's env reset with the seed it drew."""
+    env = TrackMixtureEnv()
+    obs, info = env.reset(seed=5)
+    name = info["track"]
+    # the same draws as reset(seed=5): the track index, then the episode's seed
+    rng = np.random.default_rng(5)
+    k = int(rng.choice(len(ALL_TRACKS), p=env.probabilities))
+    episode_seed = int(rng.integers(2**63))
+    assert ALL_TRACKS[k] == name
+    ref = CraneWindEnv(**track(name).kwargs)
+    ref_obs, _ = ref.reset(seed=episode_seed)
+    assert np.array_equal(obs, ref_obs)
+    for action in np.random.default_rng(0).uniform(-1, 1, (30, 4)):
+        o1, r1, *_ = env.step(action)
+        o2, r2, *_ = ref.step(action)
+        assert np.array_equal(o1, o2) and r1 == r2
+
+
+def test_every_track_is_reached_and_each_keeps_its_options() -> None:
+    env = TrackMixtureEnv()
+    seen = {}
+    env.reset(seed=3)
+    while len(seen) < 4:
+        obs, info = env.reset()
+        seen[info["track"]] = (obs, info)
+    names = env.observation_names
+    noisy_obs = seen["noisy"][0]
+    assert not np.any(noisy_obs[[names.index(f"com_velocity_{c}") for c in "xyz"]])  # unobserved there
+    assert np.linalg.norm(seen["storm"][1]["wind_velocity"][:2]) > 12.0  # a storm: U >= 20 m/s
+    for name, sub in zip(env.track_names, env.envs):  # each track's env has exactly its options
+        assert sub.options == CraneWindEnv(**track(name).kwargs).options, name
+    assert env.observation_space == gym.make("CraneWind-v0").observation_space
+
+
+def test_overrides_apply_to_every_track() -> None:
+    env = TrackMixtureEnv(reward_weights={"sway": 7.0})
+    assert all(dict(e.options.reward_weights)["sway"] == 7.0 for e in env.envs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"tracks": ()}, "tracks"),
+        ({"tracks": "paper"}, "tracks"),
+        ({"tracks": ("paper", "moon")}, "track"),
+        ({"weights": (1.0, 2.0)}, "weights"),
+        ({"weights": (1.0, 1.0, -1.0, 1.0)}, "weights"),
+        ({"weights": (1.0, 1.0, np.nan, 1.0)}, "weights"),
+        ({"wind_speed": -3.0}, "wind_speed"),
+    ],
+)
+def test_bad_arguments_raise_naming_the_field(kwargs: dict, field: str) -> None:
+    with pytest.raises(ValueError, match=field):
+        TrackMixtureEnv(**kwargs)
+
+
+def test_tracks_that_observe_differently_are_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    from crane_env.envs import mixture
+
+    made = []
+
+    def make(**kwargs):  # the second track's env without the anemometer (42 entries, not 44)
+        made.append(1)
+        return CraneWindEnv(**{**kwargs, "observe_wind": len(made) != 2})
+
+    monkeypatch.setattr(mixture, "CraneWindEnv", make)
+    with pytest.raises(ValueError, match="observes differently"):
+        TrackMixtureEnv(tracks=("paper", "noisy"))
+
+
+# --- the generalist configurations -------------------------------------------------------------------
+@pytest.mark.parametrize("name", GENERALIST_CONFIGS)
+def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
+    from stable_baselines3 import PPO, SAC
+
+    path = training.resolve_config(name)
+    hp = training.load_hyperparams(path)
+    assert hp["env_id"] == "CraneWindMixture-v0"
+    training.check_hyperparams(hp, SAC if name.startswith("sac") else PPO, None, path)
+    residual = training.residual_of(hp)
+    if "plain" in name:
+        assert residual is None
+    else:
+        assert residual == {"reference": "lqr", "scale": 0.2}
+    # rl-zoo3 passes every key it does not know to the algorithm: none of this script's own keys
+    assert not {"residual", "eval_env_kwargs", "env_id"} & set(yaml.safe_load(path.read_text())[hp["env_id"]])
+
+
+def test_residual_of_reads_both_spellings_and_refuses_others() -> None:
+    assert training.residual_of({"residual": {"reference": "zv", "scale": 0.1}}) == {
+        "reference": "zv",
+        "scale": 0.1,
+    }
+    zoo = {"vec_env_wrapper": [{training.RESIDUAL_WRAPPER: {"reference": "lqr", "scale": 0.3}}]}
+    assert training.residual_of(zoo) == {"reference": "lqr", "scale": 0.3}
+    assert training.residual_of({}) is None
+    with pytest.raises(ValueError, match="vec_env_wrapper"):
+        training.residual_of({"vec_env_wrapper": "some.Other"})
+    with pytest.raises(ValueError, match="residual"):
+        training.residual_of({"vec_env_wrapper": [{training.RESIDUAL_WRAPPER: {"reference": "lqr"}}]})
+
+
+def test_a_block_for_an_unknown_env_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "x.yml"
+    path.write_text(yaml.safe_dump({"Pendulum-v1": {"n_envs": 1}}))
+    with pytest.raises(ValueError, match="Pendulum-v1"):
+        training.load_hyperparams(path)
+
+
+def _train(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "agents.training", *args, "--no-progress"],
+        check=False,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_clock(tmp_path: Path) -> None:
+    out = tmp_path / "plain"
+    res = _train(
+        "--algo", "ppo", "--config", "ppo_plain_generalist.yml", "--n-envs", "2", "--timesteps", "100000000",
+        "--max-minutes", "0.2", "--out", str(out), "--eval-freq", "512", "--eval-episodes", "1",
+        "--override", '{"n_steps": 128, "batch_size": 64}',
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
+    assert 0 < meta["final_timesteps"] < 100_000_000  # stopped by the clock, not the step count
+    assert 12.0 <= meta["wall_time_s"] < 120.0
+    with np.load(out / "evaluations.npz") as ev:
+        assert len(ev["timesteps"]) >= 1
+
+
+def test_max_minutes_must_be_positive(tmp_path: Path) -> None:
+    res = _train("--max-minutes", "0", "--out", str(tmp_path / "x"))
+    assert res.returncode == 2 and "--max-minutes" in res.stderr
+
+
+class _ZooLoader(yaml.SafeLoader):
+    """rl-zoo3 writes its config.yml as a pickled OrderedDict; read it as plain data, no code run."""
+
+
+_ZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+    lambda loader, node: dict(loader.construct_sequence(node.value[0], deep=True)),
+)
+
+
+def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: Path) -> None:
+    """A new user's command: rl-zoo3 with ``--conf-file`` reproduces the shipped configuration (here
+    with fewer envs and steps), residual wrapper and normalisation included."""
+    conf = ROOT / "agents/hyperparams/ppo_generalist.yml"
+    res = subprocess.run(
+        [
+            sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CraneWindMixture-v0",
+            "--gym-packages", "crane_env", "--conf-file", str(conf), "-n", "512", "--seed", "3",
+            "--hyperparams", "n_envs:2", "--eval-freq", "-1", "--vec-env", "dummy", "-f", str(tmp_path),
+        ],
+        check=False, cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    (run,) = (tmp_path / "ppo").glob("CraneWindMixture-v0_*")
+    saved = dict(yaml.load((run / "CraneWindMixture-v0" / "config.yml").read_text(), Loader=_ZooLoader))
+    ours = yaml.safe_load(conf.read_text())["CraneWindMixture-v0"]
+    for key, value in ours.items():
+        assert saved[key] == (2 if key == "n_envs" else value), key
+    from stable_baselines3 import PPO
+
+    model = PPO.load(run / "CraneWindMixture-v0.zip", device="cpu")
+    assert model.num_timesteps == 512
+    assert model.n_epochs == ours["n_epochs"] and model.gamma == ours["gamma"]
+    assert (run / "CraneWindMixture-v0" / "vecnormalize.pkl").exists()
