@@ -1,6 +1,10 @@
 """Learning curves of train.py runs: the evaluation return over training steps.
 
 python -m agents.learning_curve runs/ppo_residual runs/sac_residual --out figures/learning_curve.png
+python -m agents.learning_curve runs/ppo_generalist runs/sac_generalist --reference lqr --out curve.png
+
+``--reference`` draws the return of a fixed agent on the same evaluation episodes as the first run's
+(the same environment id, options and selection seeds), for a line to beat.
 """
 
 from __future__ import annotations
@@ -14,10 +18,46 @@ import numpy as np
 __all__ = ["main", "plot_learning_curves"]
 
 
+def reference_returns(run: Path, agent_name: str) -> np.ndarray:
+    """The episode returns of ``agent_name`` (:func:`agents.load_agent`) on the evaluation episodes of
+    ``run``: its evaluation environment (``run.json``: env id and options), one episode per seed from
+    the first evaluation seed on, as train.py's evaluation runs them when there are at most 8 (one
+    sub-environment each, seeded ``seed + i``)."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401  (registers the ids)
+
+    from . import load_agent
+
+    meta = json.loads((run / "run.json").read_text())
+    hp = meta["hyperparams"]
+    first, last = meta["selection_seeds"]
+    if last - first + 1 > 8:
+        raise ValueError(f"{run}: {last - first + 1} evaluation episodes; a reference needs at most 8")
+    kwargs = hp.get("eval_env_kwargs") if hp.get("eval_env_kwargs") is not None else hp.get("env_kwargs")
+    agent = load_agent(agent_name)
+    returns = []
+    for seed in range(first, last + 1):
+        env = gym.make(hp.get("env_id", "CraneWind-v0"), **dict(kwargs or {}))
+        obs, info = env.reset(seed=seed)
+        agent.reset()
+        total, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+    return np.array(returns)
+
+
 def plot_learning_curves(
-    runs: list[Path], out: Path, title: str = "CraneWind-v0: evaluation on the paper scenario"
+    runs: list[Path],
+    out: Path,
+    title: str = "CraneWind-v0: evaluation on the paper scenario",
+    references: dict[str, np.ndarray] | None = None,
 ) -> Path:
-    """Plot each run's ``evaluations.npz`` (mean ± std of the episode return per evaluation) to ``out``."""
+    """Plot each run's ``evaluations.npz`` (mean ± std of the episode return per evaluation) to ``out``,
+    with each reference's mean return (see :func:`reference_returns`) as a horizontal line."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -35,6 +75,8 @@ def plot_learning_curves(
         mean, std = returns.mean(axis=1), returns.std(axis=1)
         ax.plot(steps, mean, label=label)
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
+    for name, ref in (references or {}).items():
+        ax.axhline(float(ref.mean()), color="k", ls="--", lw=1, label=f"{name} alone (mean)")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return (mean ± std over evaluation episodes)")
     ax.set_title(title)
@@ -50,11 +92,26 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders of train.py")
     parser.add_argument("--out", type=Path, default=Path("learning_curve.png"))
+    parser.add_argument("--title", default=None, help="figure title (default: from the first run's env id)")
+    parser.add_argument(
+        "--reference", action="append", default=[], help="agent name to draw on the same episodes"
+    )
     args = parser.parse_args(argv)
     for run in args.runs:
         if not (run / "evaluations.npz").exists():
             parser.error(f"{run}: no evaluations.npz (not a train.py run folder?)")
-    print(plot_learning_curves(args.runs, args.out))
+    meta_path = args.runs[0] / "run.json"
+    env_id = json.loads(meta_path.read_text())["hyperparams"].get("env_id") if meta_path.exists() else None
+    title = args.title or (
+        f"{env_id}: evaluation on selection seeds"
+        if env_id
+        else "CraneWind-v0: evaluation on the paper scenario"
+    )
+    try:
+        refs = {name: reference_returns(args.runs[0], name) for name in args.reference}
+    except (ValueError, KeyError, FileNotFoundError) as err:
+        parser.error(f"--reference: {err}")
+    print(plot_learning_curves(args.runs, args.out, title=title, references=refs))
     return 0
 
 

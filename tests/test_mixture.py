@@ -197,6 +197,16 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
     assert 12.0 <= meta["wall_time_s"] < 120.0
     with np.load(out / "evaluations.npz") as ev:
         assert len(ev["timesteps"]) >= 1
+    # the learning curve's reference line runs the evaluation's episodes: the same first observations
+    from agents.learning_curve import reference_returns
+
+    venv = training.make_vec_env(2, 1000, {}, None, "CraneWindMixture-v0")
+    venv.seed(1000)
+    first = venv.reset()
+    for i in range(2):
+        assert np.array_equal(first[i], gym.make("CraneWindMixture-v0").reset(seed=1000 + i)[0])
+    (ret,) = reference_returns(out, "direct_zv")
+    assert np.isfinite(ret) and ret < 0
 
 
 def test_max_minutes_must_be_positive(tmp_path: Path) -> None:
