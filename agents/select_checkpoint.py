@@ -95,6 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tracks", default="all", help="comma-separated tracks (default all four)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
     parser.add_argument("--last", type=int, default=0, help="only the last N candidates (0: all)")
+    parser.add_argument(
+        "--stride",
+        type=int,
+        default=1,
+        help="every N-th checkpoint from the first (the final model always), to bound the cost",
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
@@ -111,8 +117,12 @@ def main(argv: list[str] | None = None) -> int:
     found = candidates(args.run)
     if not found:
         parser.error(f"{args.run}: no checkpoints or final model")
+    if args.stride < 1:
+        parser.error(f"--stride: expected an integer >= 1, got {args.stride}")
     if args.last:
         found = found[-args.last :]
+    if args.stride > 1:  # the final model (last, as the most steps) is kept whatever the stride
+        found = [c for i, c in enumerate(found) if i % args.stride == 0 or i == len(found) - 1]
     scores: list[dict[str, Any]] = []
     specs = [f"{args.run}|{model}|{stats or ''}" for _, model, stats in found]
     records = run_benchmark(specs, tracks, seeds, workers=args.workers, loader=_load_candidate)

@@ -314,6 +314,15 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     )
     agent = agents.load_agent(shipped)
     assert "residual on direct_zv" in agent.name
+    # --stride 2: the first checkpoint and the final model, not the one between
+    args = [str(run), "--out", str(tmp_path / "s2"), "--episodes", "1", "--tracks", "paper", "--workers", "1"]
+    assert select([*args, "--stride", "2"]) == 0
+    scored = [
+        Path(s["model"]).name for s in json.loads((tmp_path / "s2/selection.json").read_text())["scores"]
+    ]
+    assert scored == ["rl_model_512_steps.zip", "final_model.zip"]
+    with pytest.raises(SystemExit):
+        select([*args, "--stride", "0"])
     import gymnasium as gym
 
     obs, info = gym.make("CraneWind-v0").reset(seed=0)
@@ -363,7 +372,7 @@ def test_wheel_ships_the_training_its_hyperparameters_and_the_models(wheel: Path
     assert {"agents/training.py", "agents/sweep.py", "agents/residual.py"} <= names
     configs = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "agents/hyperparams").glob("*.yml"))
     assert "agents/hyperparams/ppo_residual.yml" in configs and set(configs) <= names
-    for algo in ("ppo", "sac"):
+    for algo in agents.TRAINED_NAMES:
         shipped = sorted(
             p.relative_to(ROOT).as_posix() for p in (ROOT / "agents/models" / algo).rglob("*") if p.is_file()
         )
@@ -390,7 +399,7 @@ for name in ("ppo.yml", "agents/hyperparams/ppo_residual.yml", "agents/hyperpara
 assert training.resolve_config("elsewhere/ppo.yml") == Path("elsewhere/ppo.yml")
 spec = sweep.load_sweep(Path(sys.argv[2]))  # configs spelled agents/hyperparams/<name>
 assert all(Path(c).is_relative_to(site) for c in spec["train"]["config"].values()), spec["train"]
-for algo in ("ppo", "sac"):
+for algo in agents.TRAINED_NAMES:
     assert (agents.MODELS_DIR / algo / "best_model.zip").is_file()
     assert agents.MODELS_DIR.is_relative_to(site)
 print("ok")
