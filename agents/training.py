@@ -699,6 +699,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     except KeyboardInterrupt:
         save_checkpoint(model, ckpt_dir)
+        # the wall time so far, so that a --resume adds it to its own
+        meta.update(wall_time_s=time.time() - start + earlier_wall, interrupted_at=model.num_timesteps)
+        _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
         print(
             f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume"
         )
@@ -710,6 +713,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     atomic_save(out / "final_model.zip", model.save)
     if isinstance(train_env, VecNormalize):
         atomic_save(out / "vecnormalize.pkl", _pickle_to(train_env))
+    meta.pop("interrupted_at", None)
     meta.update(wall_time_s=wall, final_timesteps=model.num_timesteps)
     _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
     print(f"train.py: {model.num_timesteps} steps in {wall:.0f} s; saved to {out}")

@@ -156,6 +156,8 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     assert len(ckpts) == 1 and "interrupted" in stdout
     done = int(ckpts[0].stem.split("_")[-2])
     assert done > 0
+    interrupted = json.loads((out / "run.json").read_text())
+    assert interrupted["interrupted_at"] == done and interrupted["wall_time_s"] >= 7.5
     res = _run(
         "--algo",
         "ppo",
@@ -179,6 +181,7 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     assert f"resuming from rl_model_{done}_steps.zip" in res.stdout
     meta = json.loads((out / "run.json").read_text())
     assert meta["final_timesteps"] >= done + 1024
+    assert meta["wall_time_s"] > interrupted["wall_time_s"] and "interrupted_at" not in meta  # both runs
     assert os.path.exists(out / "final_model.zip")
 
 
