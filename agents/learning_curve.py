@@ -72,6 +72,8 @@ def plot_learning_curves(
         label = meta.get("algo", run.name).upper()
         if meta.get("residual"):
             label += f" (residual on {meta['residual']['reference']})"
+        elif meta:
+            label += " (plain)"
         mean, std = returns.mean(axis=1), returns.std(axis=1)
         ax.plot(steps, mean, label=label)
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
@@ -101,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
         if not (run / "evaluations.npz").exists():
             parser.error(f"{run}: no evaluations.npz (not a train.py run folder?)")
     meta_path = args.runs[0] / "run.json"
-    env_id = json.loads(meta_path.read_text())["hyperparams"].get("env_id") if meta_path.exists() else None
+    env_id = (
+        json.loads(meta_path.read_text()).get("hyperparams", {}).get("env_id") if meta_path.exists() else None
+    )
     title = args.title or (
         f"{env_id}: evaluation on selection seeds"
         if env_id
