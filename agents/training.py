@@ -33,6 +33,7 @@ below (``--timesteps``, ``--eval-freq``, ``--checkpoint-freq``) is summed over t
 from __future__ import annotations
 
 import argparse
+import copy
 import inspect
 import json
 import os
@@ -519,7 +520,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         total = args.timesteps or int(hp.get("n_timesteps", 100_000))
         if n_envs < 1 or total < 1:
             raise ValueError(f"n_envs and n_timesteps must be >= 1, got {n_envs} and {total}")
-        algo_kwargs = resolve_schedules({k: v for k, v in hp.items() if k not in SCRIPT_KEYS})
+        # a deep copy: SB3's SAC adds keys to policy_kwargs in place, which run.json must not record
+        algo_kwargs = resolve_schedules(copy.deepcopy({k: v for k, v in hp.items() if k not in SCRIPT_KEYS}))
         residual = residual_of(hp)
         _check_out(out)
     except ValueError as err:

@@ -79,6 +79,11 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
         assert (out / name).exists(), name
     meta = json.loads((out / "run.json").read_text())
     assert meta["algo"] == algo and meta["final_timesteps"] >= int(steps)
+    config = tiny_sac_config if algo == "sac" else ROOT / "agents/hyperparams/ppo.yml"
+    assert meta["hyperparams"] == {
+        **yaml.safe_load(config.read_text())["CraneWind-v0"],
+        "env_id": "CraneWind-v0",
+    }
     assert list((out / "tb").rglob("events.out.tfevents.*"))  # TensorBoard logs
     agent = agents.load_agent(out)
     action = agent.act(np.zeros(OBSERVATION.size, np.float32), {})
