@@ -11,12 +11,25 @@ from pathlib import Path
 
 from .base import Agent, check_action
 
-__all__ = ["AGENT_NAMES", "MODELS_DIR", "Agent", "check_action", "load_agent"]
+__all__ = ["AGENT_NAMES", "MODELS_DIR", "TRAINED_NAMES", "Agent", "check_action", "load_agent"]
 
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 #: Names :func:`load_agent` knows besides paths.
-AGENT_NAMES = ("replay", "zv", "zvd", "direct_zv", "direct_zvd", "lqr", "classical", "ppo", "sac")
+AGENT_NAMES = (
+    "replay",
+    "zv",
+    "zvd",
+    "direct_zv",
+    "direct_zvd",
+    "lqr",
+    "classical",
+    "ppo",
+    "sac",
+    "ppo_plain",
+)
+#: The shipped trained controllers (a folder each in :data:`MODELS_DIR`).
+TRAINED_NAMES = ("ppo", "sac", "ppo_plain")
 
 
 def load_agent(name_or_path: str | Path) -> Agent:
@@ -29,7 +42,9 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"lqr"``: closed-loop, gain-scheduled LQR anti-sway control with integral action, wind
       feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference
       (:mod:`agents.lqr`); ``"classical"``: the best classical closed-loop controller (the LQR);
-    * ``"ppo"``, ``"sac"``: the trained controllers shipped in ``agents/models/``;
+    * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
+      four tracks, residual on the LQR); ``"ppo_plain"``: the same training without a reference
+      controller, shipped for comparison;
     * a path: a run folder of ``train.py`` or a model zip in it.
 
     Security: loading a trained model is loading code. Its zip and its VecNormalize ``.pkl`` are
@@ -64,11 +79,11 @@ def load_agent(name_or_path: str | Path) -> Agent:
         agent = LQRAgent()
         agent.name = key
         return agent
-    if key in ("ppo", "sac"):
+    if key in TRAINED_NAMES:
         folder = MODELS_DIR / key
         if not folder.exists():
             raise FileNotFoundError(
-                f"{key}: no shipped model in {folder} yet (train one with train.py --algo {key})"
+                f"{key}: no shipped model in {folder} yet (train one with train.py and agents.select_checkpoint)"
             )
         return _trained(folder, key)
     path = Path(key)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -78,12 +80,30 @@ def test_unknown_agent_and_missing_model_raise() -> None:
             agents.load_agent("ppo")
 
 
-@pytest.mark.parametrize("name", ["ppo", "sac"])
+@pytest.mark.parametrize("name", agents.TRAINED_NAMES)
 def test_shipped_models_load_and_act(name: str) -> None:
-    if not (agents.MODELS_DIR / name).exists():
-        pytest.skip(f"no shipped {name} model yet (issue #4)")
-    infos = _episode(agents.load_agent(name), steps=100)
+    agent = agents.load_agent(name)
+    infos = _episode(agent, steps=100)
     assert len(infos) > 1
+    meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
+    # the generalists (issue #12): trained on every track, residual on the LQR except the plain one
+    assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
+    assert (meta["residual"] or {}).get("reference") == (None if name == "ppo_plain" else "lqr")
+    # the shipped YAML reproduces the shipped run's configuration (train.py --config, rl-zoo3 --conf-file)
+    from agents import training
+    from crane_env.envs.tracks import seed_range
+
+    recorded = meta["hyperparams"]
+    # the SAC run's run.json has the use_sde=False that SB3's SAC wrote into policy_kwargs in place
+    # (train.py now passes a copy); it is SAC's default, so the configuration is the same
+    if recorded.get("policy_kwargs", {}).get("use_sde") is False:
+        recorded["policy_kwargs"] = {k: v for k, v in recorded["policy_kwargs"].items() if k != "use_sde"}
+    assert training.load_hyperparams(training.resolve_config(Path(meta["config"]).name)) == recorded
+    # the seed protocol: trained outside both ranges, chosen on selection seeds
+    assert {seed_range(s) for s in meta["training_seeds"]} == {"training"}
+    selection = json.loads((agents.MODELS_DIR / name / "selection.json").read_text())
+    first, n = selection["seed"], selection["episodes"]
+    assert {seed_range(s) for s in (first, first + n - 1)} == {"selection"}
 
 
 def test_package_layers() -> None:
