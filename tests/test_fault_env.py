@@ -183,16 +183,30 @@ def test_simulate_accepts_numpy_scalars() -> None:
         simulate(np.zeros((10, 4)), duration=1.0, sample_dt=True, method="dp5")
 
 
-@pytest.mark.parametrize("name", ["ppo", "sac"])
-def test_shipped_models_are_fed_their_old_entries_by_name(name: str) -> None:
-    """The shipped models were trained on the 34-entry observation: they get those entries, by name,
-    out of today's 44; on an env without the anemometer they say which entries they miss."""
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_legacy_models_are_fed_their_old_entries_by_name(algo: str, tmp_path) -> None:
+    """A model trained on the old 34-entry observation (the models shipped before the tracks; its
+    run.json names no observation) gets those entries, by name, out of today's 44; on an env without
+    the anemometer it says which entries it misses."""
+    import json
+
+    import gymnasium as gym
+    from stable_baselines3 import PPO, SAC
+
     import agents
     from agents.sb3_agent import LEGACY_OBSERVATION_NAMES
     from crane_env.envs.contract import OBSERVATION
 
-    agent = agents.load_agent(name)
-    policy = getattr(agent, "policy", agent)  # a residual agent wraps the SB3 policy
+    class Legacy(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (34,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+
+    (PPO if algo == "ppo" else SAC)("MlpPolicy", Legacy(), seed=0, device="cpu").save(
+        tmp_path / "best_model.zip"
+    )
+    (tmp_path / "run.json").write_text(json.dumps({"algo": algo}))
+    agent = agents.load_agent(tmp_path)
+    policy = getattr(agent, "policy", agent)
     assert policy.observation_names == LEGACY_OBSERVATION_NAMES and len(LEGACY_OBSERVATION_NAMES) == 34
     env = CraneWindEnv()
     obs, info = env.reset(seed=0)
