@@ -3,9 +3,11 @@
     python -m agents.training --algo ppo --timesteps 300000 --n-envs 16 --seed 0 --out runs/ppo0
     python -m agents.training --algo sac --config sac.yml --out runs/sac0 --resume
     python train.py ...                      # the same, from a checkout of the repository
+    python train.py --algo ppo --config ppo_generalist.yml --max-minutes 58   # all four tracks, 1 h
 
-Read top to bottom: options -> hyperparameters (YAML, rl-zoo3 layout) -> environments (the native
-vector env through its SB3 adapter, observations normalised by VecNormalize) -> model (new, or the
+Read top to bottom: options -> hyperparameters (YAML, rl-zoo3 layout; the block's env id picks the
+environment) -> environments (a track's native vector env through its SB3 adapter, or one
+``CraneWindMixture-v0`` per sub-environment for the generalists; observations normalised by VecNormalize) -> model (new, or the
 last checkpoint with --resume) -> callbacks (checkpoints, evaluation on the paper scenario keeping the
 best model, TensorBoard) -> learn (Ctrl-C saves a checkpoint) -> save. Without arguments it runs a short
 PPO training (300 000 steps of the residual policy on direct_zv, a few minutes on 2 cores) and prints
