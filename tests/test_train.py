@@ -451,3 +451,37 @@ def test_training_and_sweep_reach_nothing_outside_the_package() -> None:
         source = (ROOT / "agents" / name).read_text()
         for pattern in ("parent.parent", "parents[", "spec_from_file_location", '"../', "'../"):
             assert pattern not in source, f"agents/{name}: {pattern}"
+
+
+def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_clock(tmp_path: Path) -> None:
+    out = tmp_path / "plain"
+    res = _run(
+        "--algo", "ppo", "--config", "ppo_plain_generalist.yml", "--n-envs", "2", "--timesteps", "100000000",
+        "--max-minutes", "0.2", "--out", str(out), "--eval-freq", "512", "--eval-episodes", "1",
+        "--override", '{"n_steps": 128, "batch_size": 64}',
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
+    assert 0 < meta["final_timesteps"] < 100_000_000  # stopped by the clock, not the step count
+    assert 12.0 <= meta["wall_time_s"] < 120.0
+    with np.load(out / "evaluations.npz") as ev:
+        assert len(ev["timesteps"]) >= 1
+    # the learning curve's reference line runs the evaluation's episodes: the same first observations
+    import gymnasium as gym
+
+    from agents import training
+    from agents.learning_curve import reference_returns
+
+    venv = training.make_vec_env(2, 1000, {}, None, "CraneWindMixture-v0")
+    venv.seed(1000)
+    first = venv.reset()
+    for i in range(2):
+        assert np.array_equal(first[i], gym.make("CraneWindMixture-v0").reset(seed=1000 + i)[0])
+    (ret,) = reference_returns(out, "direct_zv")
+    assert np.isfinite(ret) and ret < 0
+
+
+def test_max_minutes_must_be_positive(tmp_path: Path) -> None:
+    res = _run("--max-minutes", "0", "--out", str(tmp_path / "x"))
+    assert res.returncode == 2 and "--max-minutes" in res.stderr
