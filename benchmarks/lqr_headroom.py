@@ -13,14 +13,13 @@ Seeds are selection seeds (1000–1999): a design tool, it never looks at evalua
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
 
 from agents.benchmark import resolve_tracks
 from agents.benchmark import run as run_benchmark
-from agents.benchmark.tracks import SELECTION_SEEDS
+from agents.benchmark.cli import selection_parser, selection_seeds
 from agents.lqr import LQRAgent
 
 #: variant -> (speed_margin, accel_margin) of the LQR's reference (the first is the shipped design)
@@ -40,19 +39,10 @@ def load_variant(spec: str) -> LQRAgent:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per track (default 20)")
-    parser.add_argument("--seed", type=int, default=1000, help="first seed (default 1000, selection seeds)")
+    parser = selection_parser(__doc__.split("\n\n")[0])
     parser.add_argument("--tracks", default="paper,pick_and_place", help="comma-separated tracks")
-    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
-    seeds = range(args.seed, args.seed + args.episodes)
-    if seeds[0] < SELECTION_SEEDS.start or seeds[-1] >= SELECTION_SEEDS.stop:
-        parser.error(
-            f"--seed: the seeds must be selection seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1}"
-        )
+    seeds = selection_seeds(parser, args)
     try:
         tracks = resolve_tracks(args.tracks)
     except ValueError as err:

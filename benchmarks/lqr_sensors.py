@@ -17,7 +17,6 @@ selection seeds (1000–1999) by default: this is a design tool, it never looks 
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -28,8 +27,8 @@ import gymnasium as gym
 import numpy as np
 
 import crane_env  # noqa: F401  (registers the tracks)
+from agents.benchmark.cli import selection_parser, selection_seeds
 from agents.benchmark.runner import run_episode
-from agents.benchmark.tracks import SELECTION_SEEDS
 from agents.lqr import LQRAgent
 from crane_env.envs.sensors import SensorParams
 
@@ -63,18 +62,9 @@ def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per variant (default 20)")
-    parser.add_argument("--seed", type=int, default=1000, help="first seed (default 1000, selection seeds)")
-    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    parser = selection_parser(__doc__.split("\n\n")[0])
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
-    seeds = range(args.seed, args.seed + args.episodes)
-    if seeds[0] < SELECTION_SEEDS.start or seeds[-1] >= SELECTION_SEEDS.stop:
-        parser.error(
-            f"--seed: the seeds must be selection seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1}"
-        )
+    seeds = selection_seeds(parser, args)
     start = time.perf_counter()
     jobs = [(v, s) for v in VARIANTS for s in seeds]
     with ProcessPoolExecutor(args.workers) as pool:

@@ -50,6 +50,26 @@ def test_seed_ranges_stay_disjoint() -> None:
     )
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--seed", "0"], "selection seeds"),  # evaluation seeds
+        (["--seed", "1990", "--episodes", "20"], "selection seeds"),  # runs past 1999
+        (["--episodes", "0"], "--episodes"),
+    ],
+)
+def test_the_design_scripts_run_on_selection_seeds_only(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from agents.benchmark.cli import selection_parser, selection_seeds
+
+    parser = selection_parser("a design script")
+    assert selection_seeds(parser, parser.parse_args([])) == range(1000, 1020)
+    with pytest.raises(SystemExit) as exit_info:
+        selection_seeds(parser, parser.parse_args(argv))
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+
+
 def test_tracks_resolve_by_name_or_id() -> None:
     assert [t.name for t in resolve_tracks(None)] == ["paper", "pick_and_place", "noisy", "storm"]
     assert [t.name for t in resolve_tracks("storm, CraneWind-v0")] == ["storm", "paper"]

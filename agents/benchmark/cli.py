@@ -20,9 +20,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .tracks import EVALUATION_SEEDS, resolve_tracks, seed_range
+from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, resolve_tracks, seed_range
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "selection_parser", "selection_seeds"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -130,3 +130,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(board)
     print(f"\n{len(records)} episodes in {wall:.0f} s on {workers} processes; results in {args.out}")
     return 0
+
+
+# --- the design scripts' command line (benchmarks/lqr_*.py): selection seeds only ---------------
+def selection_parser(description: str, episodes: int = 20) -> argparse.ArgumentParser:
+    """A parser with ``--episodes``, ``--seed`` (the first, default 1000) and ``--workers``."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument(
+        "--episodes", type=int, default=episodes, help=f"episodes per variant (default {episodes})"
+    )
+    parser.add_argument("--seed", type=int, default=1000, help="first seed (default 1000, selection seeds)")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    return parser
+
+
+def selection_seeds(parser: argparse.ArgumentParser, args: argparse.Namespace) -> range:
+    """The seeds ``args`` asks for; the parser's error (exit 2) unless they are selection seeds."""
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
+    seeds = range(args.seed, args.seed + args.episodes)
+    if seeds[0] < SELECTION_SEEDS.start or seeds[-1] >= SELECTION_SEEDS.stop:
+        parser.error(
+            f"--seed: the seeds must be selection seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1}"
+        )
+    return seeds
