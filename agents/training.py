@@ -183,6 +183,17 @@ def resolve_config(path: str | Path) -> Path:
     return path
 
 
+def portable_config(path: Path) -> str:
+    """How run.json records the config file: a shipped file as ``agents/hyperparams/<name>`` (which
+    :func:`resolve_config` finds from any folder and installation), any other file as given."""
+    try:
+        if Path(path).resolve().parent == HYPERPARAMS.resolve():
+            return f"agents/hyperparams/{Path(path).name}"
+    except OSError:
+        pass
+    return str(path)
+
+
 def read_yaml(path: Path) -> Any:
     """The plain data of a YAML file (no code is evaluated). A file that cannot be read or parsed raises
     ValueError with one line naming the file and, for bad YAML, the line and the problem."""
@@ -676,7 +687,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seed": args.seed,
         "n_envs": n_envs,
         "timesteps": total,
-        "config": str(config_path),
+        "config": portable_config(config_path),
         "hyperparams": hp,
         "residual": residual,
         # the observation the policy was trained on, by name: a later observation feeds it these entries

@@ -98,7 +98,8 @@ def test_shipped_models_load_and_act(name: str) -> None:
     # (train.py now passes a copy); it is SAC's default, so the configuration is the same
     if recorded.get("policy_kwargs", {}).get("use_sde") is False:
         recorded["policy_kwargs"] = {k: v for k, v in recorded["policy_kwargs"].items() if k != "use_sde"}
-    assert training.load_hyperparams(training.resolve_config(Path(meta["config"]).name)) == recorded
+    assert meta["config"].startswith("agents/hyperparams/")  # portable: no machine's absolute path
+    assert training.load_hyperparams(training.resolve_config(meta["config"])) == recorded
     # the seed protocol: trained outside both ranges, chosen on selection seeds
     assert {seed_range(s) for s in meta["training_seeds"]} == {"training"}
     selection = json.loads((agents.MODELS_DIR / name / "selection.json").read_text())
@@ -109,7 +110,6 @@ def test_shipped_models_load_and_act(name: str) -> None:
 def test_package_layers() -> None:
     """Imports run one way: the physics knows nothing above it, and crane_env never imports agents."""
     import ast
-    from pathlib import Path
 
     root = Path(crane_env.__file__).resolve().parent
     for path in root.rglob("*.py"):

@@ -463,6 +463,7 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
     assert res.returncode == 0, res.stderr[-2000:]
     meta = json.loads((out / "run.json").read_text())
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
+    assert meta["config"] == "agents/hyperparams/ppo_plain_generalist.yml"  # the same on any machine
     assert 0 < meta["final_timesteps"] < 100_000_000  # stopped by the clock, not the step count
     assert 12.0 <= meta["wall_time_s"] < 120.0
     with np.load(out / "evaluations.npz") as ev:
