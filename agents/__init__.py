@@ -23,6 +23,7 @@ AGENT_NAMES = (
     "direct_zv",
     "direct_zvd",
     "lqr",
+    "lqr_pendulum",
     "classical",
     "ppo",
     "sac",
@@ -40,11 +41,14 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a
       slow joint trim (the classical reference motion);
     * ``"lqr"``: closed-loop, gain-scheduled LQR anti-sway control with integral action, wind
-      feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference
-      (:mod:`agents.lqr`); ``"classical"``: the best classical closed-loop controller (the LQR);
+      feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference, designed
+      on the rope-and-box double pendulum (:mod:`agents.lqr`); ``"lqr_pendulum"``: the same designed
+      on the slow pendulum mode alone (the LQR before 2026-12, which ``ppo`` and ``sac`` were trained
+      on); ``"classical"``: the best classical closed-loop controller, chosen on selection seeds (the
+      LQR);
     * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
-      four tracks, residual on the LQR); ``"ppo_plain"``: the same training without a reference
-      controller, shipped for comparison;
+      four tracks, residual on ``lqr_pendulum``); ``"ppo_plain"``: the same training without a
+      reference controller, shipped for comparison;
     * a path: a run folder of ``train.py`` or a model zip in it.
 
     Security: loading a trained model is loading code. Its zip and its VecNormalize ``.pkl`` are
@@ -73,10 +77,10 @@ def load_agent(name_or_path: str | Path) -> Agent:
         from .direct import DirectShapedAgent
 
         return DirectShapedAgent(kind=key.split("_")[1])
-    if key in ("lqr", "classical"):
+    if key in ("lqr", "classical", "lqr_pendulum"):
         from .lqr import LQRAgent
 
-        agent = LQRAgent()
+        agent = LQRAgent(rocking=None) if key == "lqr_pendulum" else LQRAgent()
         agent.name = key
         return agent
     if key in TRAINED_NAMES:

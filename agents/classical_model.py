@@ -55,6 +55,8 @@ __all__ = [
     "lqr_gain",
     "observer_model",
     "plan_reference",
+    "rocking_axis_model",
+    "rocking_lqr_gain",
     "sway_omega2",
 ]
 
@@ -163,6 +165,15 @@ def closed_loop_eigenvalues(
 
 
 # --- the observer's model (noisy track) ------------------------------------------------------------
+def _rocking_stiffness(load: LoadParams, gravity: float, axis: int | None) -> float:
+    """``k = m·g·h / J`` (1/s²) of the box rocking on its attachment: ``J`` about C for a swing along
+    world ``axis`` 0 (``Jyy``) or 1 (``Jxx``) in the start heading, ``None`` the mean of the two."""
+    h = float(load.attach_height)
+    jxx, jyy, _ = load.inertia
+    j = 0.5 * float(jxx + jyy) if axis is None else float(jyy if axis == 0 else jxx)
+    return float(load.mass) * float(gravity) * h / j if h > 0 else 0.0
+
+
 def observer_model(
     rope_length: float, load: LoadParams, damping: float = 0.0, gravity: float = 9.81, axis: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -185,9 +196,7 @@ def observer_model(
     the tip, the LQR's ``s``, is ``a + e``.
     """
     length, h, g = max(float(rope_length), 1e-3), float(load.attach_height), float(gravity)
-    jxx, jyy, _ = load.inertia
-    j = 0.5 * float(jxx + jyy) if axis is None else float(jyy if axis == 0 else jxx)
-    k = float(load.mass) * g * h / j if h > 0 else 0.0
+    k = _rocking_stiffness(load, g, axis)
     a = np.zeros((5, 5))
     a[0, 1] = 1.0
     a[1] = (-(g + k * h) / length, -damping, k, -damping, 1.0)
@@ -208,6 +217,96 @@ def discrete_observer_model(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The zero-order-hold discretisation (Φ, Γ) of :func:`observer_model` over ``dt`` (s)."""
     return _zero_order_hold(*observer_model(rope_length, load, damping, gravity, axis), dt)
+
+
+def rocking_axis_model(
+    rope_length: float, load: LoadParams, damping: float = 0.0, gravity: float = 9.81, axis: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous (A (7, 7), B (7, 1)) of one axis of the rope-and-box double pendulum for the LQR.
+
+    The state ``z = (c, ċ, a, ȧ, e, ė, I)``: C's position error (m) and rate, the attachment's offset
+    from the tip ``a`` and the box's offset of C from the attachment ``e`` (m, as in
+    :func:`observer_model`, minus their reference and static wind offsets) and their rates, and
+    ``I = ∫c dt`` (m·s); the input ``u`` the tip's horizontal acceleration (m/s²)::
+
+        c̈ = −g·a/L − b·ċ
+        ä = c̈ − u − ë
+        ë = k·(h·a/L − e),  k = m·g·h / J
+        İ = c
+    """
+    length, h, g = max(float(rope_length), 1e-3), float(load.attach_height), float(gravity)
+    k = _rocking_stiffness(load, g, axis)
+    a = np.zeros((7, 7))
+    a[0, 1] = 1.0
+    a[1, 1], a[1, 2] = -damping, -g / length
+    a[2, 3] = 1.0
+    a[3, 1], a[3, 2], a[3, 4] = -damping, -(g + k * h) / length, k
+    a[4, 5] = 1.0
+    a[5, 2], a[5, 4] = k * h / length, -k
+    a[6, 0] = 1.0
+    b = np.zeros((7, 1))
+    b[3, 0] = -1.0
+    return a, b
+
+
+#: How the seven states of :func:`rocking_axis_model` map to the five the weights are given on:
+#: (c, ċ, s = a + e, ṡ = ȧ + ė, I).
+_FIVE_OF_SEVEN = np.array(
+    [
+        [1, 0, 0, 0, 0, 0, 0],
+        [0, 1, 0, 0, 0, 0, 0],
+        [0, 0, 1, 0, 1, 0, 0],
+        [0, 0, 0, 1, 0, 1, 0],
+        [0, 0, 0, 0, 0, 0, 1],
+    ],
+    dtype=float,
+)
+
+
+@functools.lru_cache(maxsize=8192)
+def _rocking_gain(
+    rope_length: float,
+    load: LoadParams,
+    damping: float,
+    dt: float,
+    weights: LQRWeights,
+    rocking: float,
+    gravity: float,
+    axis: int | None,
+) -> np.ndarray:
+    phi, gamma = _zero_order_hold(*rocking_axis_model(rope_length, load, damping, gravity, axis), dt)
+    q5, r = weights.matrices()
+    q = _FIVE_OF_SEVEN.T @ q5 @ _FIVE_OF_SEVEN
+    q[5, 5] += 1.0 / rocking**2
+    g = gamma.reshape(7, 1)
+    p = scipy.linalg.solve_discrete_are(phi, g, q, r)
+    k = np.linalg.solve(r + g.T @ p @ g, g.T @ p @ phi)
+    k.setflags(write=False)
+    return k.reshape(7)
+
+
+def rocking_lqr_gain(
+    rope_length: float,
+    load: LoadParams,
+    damping: float = 0.0,
+    dt: float = 0.1,
+    weights: LQRWeights = DEFAULT_WEIGHTS,
+    rocking: float = 0.1,
+    gravity: float = 9.81,
+    axis: int | None = None,
+) -> np.ndarray:
+    """The discrete LQR gain K (7,) of :func:`rocking_axis_model`, ``u = −K·(c, ċ, a, ȧ, e, ė, I)``.
+
+    The weights are those of the five-state design on (c, ċ, a + e, ȧ + ė, I), plus ``1/rocking²``
+    on the rocking rate ė (``rocking`` in m/s): the box's rocking is damped by the feedback instead
+    of being left to the air. ρ is rounded to 1 cm and b to 0.002/s for the cache. A load without an
+    attachment offset (``h = 0``) cannot rock: ValueError (use :func:`lqr_gain`).
+    """
+    if not load.attach_height > 0:
+        raise ValueError(f"load.attach_height: the rocking design needs h > 0, got {load.attach_height!r}")
+    key_l = round(float(rope_length), 2)
+    key_b = round(float(damping) / 0.002) * 0.002
+    return _rocking_gain(key_l, load, key_b, float(dt), weights, float(rocking), float(gravity), axis)
 
 
 # --- the reference path ------------------------------------------------------------------------

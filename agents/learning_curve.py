@@ -1,7 +1,7 @@
 """Learning curves of train.py runs: the evaluation return over training steps.
 
 python -m agents.learning_curve runs/ppo_residual runs/sac_residual --out figures/learning_curve.png
-python -m agents.learning_curve runs/ppo_generalist runs/sac_generalist --reference lqr --out curve.png
+python -m agents.learning_curve runs/ppo_generalist runs/sac_generalist --reference lqr_pendulum --out curve.png
 
 ``--reference`` draws the return of a fixed agent on the same evaluation episodes as the first run's
 (the same environment id, options and selection seeds), for a line to beat.

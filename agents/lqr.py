@@ -6,15 +6,24 @@ Block diagram (per horizontal world axis x, y; the winch keeps C's height on the
                                                                      │
     anemometer ─► drag d = ½ρC_D A|W|W/m ─► static offset s_ss = (ρ+h)·d/g;  its 10 s mean ─► K's weights
                                                                      ▼
-    observation ─► [Kalman filter, noisy track] ─► z = (C − C_ref, Ċ − Ċ_ref, s − s_ref − s_ss,
-                                                       ṡ − ṡ_ref, ∫(C − C_ref)) ─► u = a_ref − K(ρ, b)·z
+    observation ─► [Kalman filter, noisy track] ─► z = (C − C_ref, Ċ − Ċ_ref, a − a_ref, ȧ − ȧ_ref,
+                                                       e − e_ref, ė − ė_ref, ∫(C − C_ref))
+                                                   ─► u = a_ref − K(ρ, load, b)·z
     u ─► tip velocity v + u·dt ─► joints (slew tangential; radial split telescope/luff by reach) ─► drives
+
+``a`` is the attachment's offset from the tip (the rope), ``e`` C's offset from the attachment (the
+box rocking on it); the reference's and the wind's offsets ``s_ref + s_ss`` of C from the tip are
+split between them as in the quasi-static hang, ``e = h·a/ρ``. The gain is the LQR of the
+rope-and-box double pendulum (:func:`~agents.classical_model.rocking_lqr_gain`), so the feedback also
+damps the rocking; ``rocking=None`` gives the earlier design on the slow mode alone, acting on
+``s = a + e`` (``load_agent("lqr_pendulum")``), whose loop leaves the rocking undamped.
 
 What it uses (by name, :data:`crane_env.envs.contract.OBSERVATION`): ``joints``, ``joint_rates``,
 ``joint_errors`` (the target pose, hence the target point), ``com_error`` and ``com_velocity`` (C;
 on the noisy track only ``com_error``'s derived value and instead the rope angles ``sway``),
-``body_x`` (the box's heading for its wind area; the start heading when it reads zero), ``load_*`` (the
-nominal load) and ``anemometer``. It reads nothing from ``info``.
+``body_x`` (the box's heading for its wind area; the start heading when it reads zero), ``body_z``
+and ``omega`` (the box's tilt and spin: its rocking ``e``, ``ė``; not on the noisy track), ``load_*``
+(the nominal load) and ``anemometer``. It reads nothing from ``info``.
 
 What it assumes: the crane's nominal parameters (:class:`~crane_env.CraneParams`, default: limits,
 speeds, 0.5 s ramps, R0, H0); the load's slow sway mode is the rope-and-box compound pendulum's
@@ -28,7 +37,8 @@ and its rate per axis with a Kalman filter on the rope-and-box double pendulum
 (:func:`~agents.classical_model.observer_model`: the rope's offset, which the sensor reads one period
 late, the box rocking on its attachment, which it cannot see, and an unexplained force), and predicts
 to the period in which the command acts (a Smith predictor) before applying the LQR. The box is
-assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia.
+assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia, on
+every track (the box does turn, tens of degrees in a minute in wind; the heading is not estimated).
 Why the double pendulum: the rope angle's rate is dominated by the box's fast rocking, which moves
 C little; a simple-pendulum filter feeds it back as C's velocity and the loop excites that mode
 (``tests/test_classical.py::test_observer_tracks_c_on_the_noisy_track``: 0.025 m and 0.49 of C's
@@ -60,6 +70,7 @@ from .classical_model import (
     discrete_observer_model,
     lqr_gain,
     plan_reference,
+    rocking_lqr_gain,
     sway_omega2,
 )
 
@@ -74,6 +85,15 @@ _SWAY = OBSERVATION.slice("sway")
 _BODY_Z = OBSERVATION.slice("body_z")
 _BODY_X = OBSERVATION.slice("body_x")
 _WIND = OBSERVATION.slice("anemometer")
+_OMEGA = OBSERVATION.slice("omega")
+
+
+def box_offset(obs: np.ndarray, attach_height: float) -> tuple[np.ndarray, np.ndarray]:
+    """The box's own horizontal offset of C from the attachment P, ``e = C − P = −h·z_body`` (m, (2,)),
+    and its rate ``ω × e`` (m/s), from an observation of the true state (``body_z``, ``omega``)."""
+    arm = -attach_height * np.asarray(obs[_BODY_Z], dtype=float)
+    rate = np.cross(np.asarray(obs[_OMEGA], dtype=float), arm)
+    return arm[:2], rate[:2]
 
 
 class _Period(NamedTuple):
@@ -107,6 +127,11 @@ class LQRAgent:
         sensor_delay_steps, dead_time_steps: the rope sensor's latency and the drives' dead time
             the noisy-track filter assumes (control periods).
         per_axis: the box's rocking inertia per world axis (start heading) rather than one mean.
+        rocking: the bound (m/s) on the box's rocking rate ė in the double pendulum's LQR (Bryson's
+            rule, the weight ``1/rocking²``), which acts on the full state (``a``, ``e`` and their
+            rates: from ``body_z`` and ``omega`` where observed, from the filter on the noisy
+            track). None: the slow-mode design on ``s = a + e`` (``lqr_pendulum``). A load without
+            an attachment offset cannot rock and always gets the slow-mode design.
     """
 
     name: str = "lqr"
@@ -129,7 +154,11 @@ class LQRAgent:
         sensor_delay_steps: int = 1,
         dead_time_steps: int = 1,
         per_axis: bool = True,
+        rocking: float | None = 0.1,
     ) -> None:
+        if rocking is not None and not (math.isfinite(rocking) and rocking > 0):
+            raise ValueError(f"rocking: expected None or a bound > 0 (m/s), got {rocking!r}")
+        self.rocking = rocking
         self.crane = crane or CraneParams()
         self.weights = weights
         self.storm_weights = storm_weights
@@ -172,6 +201,19 @@ class LQRAgent:
         self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 1, 1))
         # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
         self._periods: list[_Period] = []
+        self._estimate_now: np.ndarray | None = None
+
+    @property
+    def observer_state(self) -> dict[str, np.ndarray] | None:
+        """The noisy-track filter's last estimate, per world axis (x, y), predicted to the period in
+        which the last command acts (``dead_time_steps`` ahead), for logs and diagnostics:
+        ``rope_offset`` a (m, the attachment from the tip), ``box_offset`` e (m, C from the
+        attachment), their rates (m/s) and ``unexplained_force`` d (m/s²). None on the other tracks."""
+        x = self._estimate_now
+        if x is None:
+            return None
+        names = ("rope_offset", "rope_offset_rate", "box_offset", "box_offset_rate", "unexplained_force")
+        return {name: x[i].copy() for i, name in enumerate(names)}
 
     # --- helpers -----------------------------------------------------------------------------
     def _tip(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
@@ -265,7 +307,9 @@ class LQRAgent:
         damping = 1.5 * crane.air_density * load.drag_coefficient * area * speed / load.mass
 
         if self._noisy:
-            q, qd, s, sd = self._estimate(obs, joints, drag, damping)
+            q, qd, x_est = self._estimate(obs, joints, drag, damping)
+            self._estimate_now = x_est
+            s, sd = x_est[0] + x_est[2], x_est[1] + x_est[3]
             k = self._k + self.dead_time_steps  # the command acts that many periods from now
         else:
             q, qd = joints, obs[_RATES].copy()
@@ -273,6 +317,8 @@ class LQRAgent:
             com = obs[_COM_ERR] + plan.target
             s = com[:2] - tip[:2]
             sd = obs[_COM_VEL][:2] - tip[3:5]
+            e, ed = box_offset(obs, load.attach_height)
+            x_est = np.array([s - e, sd - ed, e, ed])
             k = self._k
         self._k += 1
         i, i1 = plan.at(k), plan.at(k + 1)
@@ -290,8 +336,34 @@ class LQRAgent:
         mean_speed = float(np.hypot(*self._mean_wind))
         mean_area = self._area(self._mean_wind, heading)
         mean_drag = 0.5 * crane.air_density * load.drag_coefficient * mean_area * mean_speed**2 / load.mass
-        gain = lqr_gain(omega2, damping, dt, self._scheduled_weights(mean_drag))
-        u = np.array([-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)])
+        weights = self._scheduled_weights(mean_drag)
+        if self.rocking is not None and load.attach_height > 0:
+            # the double pendulum's design: the reference's and the wind's offsets split between the
+            # rope and the box as in the quasi-static hang (e = h·a/L)
+            share = load.attach_height / (rho + load.attach_height)
+            offset, rate = plan.sway[i] + s_ss, plan.sway_rate[i]
+            u = np.empty(2)
+            for a in range(2):
+                gain7 = rocking_lqr_gain(
+                    rho, load, damping, dt, weights, self.rocking, g, a if self.per_axis else None
+                )
+                z = np.array(
+                    [
+                        c[a],
+                        cd[a],
+                        x_est[0, a] - (1 - share) * offset[a],
+                        x_est[1, a] - (1 - share) * rate[a],
+                        x_est[2, a] - share * offset[a],
+                        x_est[3, a] - share * rate[a],
+                        self._integral[a],
+                    ]
+                )
+                u[a] = -gain7 @ z
+        else:
+            gain = lqr_gain(omega2, damping, dt, weights)
+            u = np.array(
+                [-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)]
+            )
         accel = plan.tip_acceleration[i] + u
         v_des = tip[3:5] + accel * dt
         com_z = float(obs[_COM_ERR][2] + plan.target[2])
@@ -403,9 +475,9 @@ class LQRAgent:
 
     def _estimate(
         self, obs: np.ndarray, joints: np.ndarray, drag: np.ndarray, damping: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Noisy track: joints, rates, C's offset from the tip and its rate when this step's command
-        will act (``dead_time_steps`` periods ahead)."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Noisy track: joints, rates and the observer's state (a, ȧ, e, ė, d) per axis ((5, 2)) when
+        this step's command will act (``dead_time_steps`` periods ahead)."""
         dt, k = self.crane.control_period, len(self._commands)
         ls, ld = self.sensor_delay_steps, self.dead_time_steps
 
@@ -448,4 +520,4 @@ class LQRAgent:
         for j in range(k, k + ld):
             q, qd, record = self._period(q, qd, applied(j), drag, damping)
             x = self._observer_step(x, record)
-        return q, qd, x[0] + x[2], x[1] + x[3]
+        return q, qd, x

@@ -88,7 +88,7 @@ def test_shipped_models_load_and_act(name: str) -> None:
     meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
     # the generalists (issue #12): trained on every track, residual on the LQR except the plain one
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
-    assert (meta["residual"] or {}).get("reference") == (None if name == "ppo_plain" else "lqr")
+    assert (meta["residual"] or {}).get("reference") == (None if name == "ppo_plain" else "lqr_pendulum")
     # the shipped YAML reproduces the shipped run's configuration (train.py --config, rl-zoo3 --conf-file)
     from agents import training
     from crane_env.envs.tracks import seed_range

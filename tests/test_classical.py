@@ -160,7 +160,8 @@ def test_observer_model_is_the_simple_pendulum_without_an_attachment_offset() ->
 def test_observer_tracks_c_on_the_noisy_track() -> None:
     """Passively (a shaped open-loop agent drives), the LQR's noisy-track observer estimates C's
     offset from the tip and its rate for the period ahead from the delayed, noisy rope angle, far
-    better than the rope angle's own reading would: checked against the true state in info."""
+    better than the rope angle's own reading would: checked against the true state in info
+    (``observer_state``, the estimate the controller acted on)."""
     import gymnasium as gym
 
     import crane_env  # noqa: F401
@@ -169,15 +170,6 @@ def test_observer_tracks_c_on_the_noisy_track() -> None:
 
     env = gym.make("CraneWindNoisy-v0")
     driver, lqr = load_agent("direct_zv"), LQRAgent()
-    estimates: list[tuple[np.ndarray, ...]] = []
-    original = lqr._estimate
-
-    def spy(*args: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        out = original(*args)  # type: ignore[arg-type]
-        estimates.append(out)
-        return out
-
-    lqr._estimate = spy  # type: ignore[method-assign]
     obs, info = env.reset(seed=1001)
     err_s, err_v, true_v = [], [], []
     for _ in range(600):
@@ -185,7 +177,10 @@ def test_observer_tracks_c_on_the_noisy_track() -> None:
         action = np.clip(np.asarray(driver.act(obs, info), dtype=float), -1.0, 1.0)
         lqr._commands[-1] = action  # the observer must know the command that was really given
         obs, _, term, trunc, info = env.step(action)
-        _, _, s, sd = estimates[-1]
+        state = lqr.observer_state
+        assert state is not None
+        s = state["rope_offset"] + state["box_offset"]
+        sd = state["rope_offset_rate"] + state["box_offset_rate"]
         tip = lqr._tip(np.asarray(info["joints"]), np.asarray(info["joint_velocities"]))
         err_s.append(s - (np.asarray(info["load_com"])[:2] - tip[:2]))
         v = np.asarray(info["load_velocity"])[:2] - tip[3:5]
@@ -197,6 +192,116 @@ def test_observer_tracks_c_on_the_noisy_track() -> None:
     # measured 0.025 m and 0.49 of the rate; with one mean inertia for both axes 0.037 m and 0.77
     assert rms_s < 0.03, rms_s  # m
     assert rms_v < 0.6 * np.sqrt(np.mean(np.square(true_v))), (rms_v, np.sqrt(np.mean(np.square(true_v))))
+
+
+@pytest.mark.parametrize("load", [ld for ld in LOADS if ld.attach_height > 0])
+def test_the_rocking_design_has_the_double_pendulums_modes_and_is_stable(load: LoadParams) -> None:
+    """The seven-state model (c, ċ, a, ȧ, e, ė, I) swings at the observer model's two frequencies
+    (MODEL.md §2's small oscillations for the default load), and its LQR is stable over the rope
+    range, the scheduled weights and the damping; a load that cannot rock (h = 0) is refused."""
+    from agents.classical_model import observer_model, rocking_axis_model, rocking_lqr_gain
+
+    with pytest.raises(ValueError, match="attach_height"):
+        rocking_lqr_gain(5.0, LOADS[-1])
+
+    for axis in (0, 1):
+        a7, _ = rocking_axis_model(5.0, load, 0.0, CRANE.gravity, axis)
+        a5, _ = observer_model(5.0, load, 0.0, CRANE.gravity, axis)
+        w7 = np.sort(np.abs(np.linalg.eigvals(a7).imag))[-4:]
+        w5 = np.sort(np.abs(np.linalg.eigvals(a5[:4, :4]).imag))
+        np.testing.assert_allclose(w7, w5, rtol=1e-9)
+    periods = sorted(2 * math.pi / w for w in w7[::2])
+    if load == LoadParams():
+        np.testing.assert_allclose(periods, [1.311, 4.952], atol=1e-3)  # MODEL.md §2, tangential plane
+    from agents.classical_model import _zero_order_hold
+
+    for weights in (DEFAULT_WEIGHTS, STORM_WEIGHTS):
+        for rho in np.linspace(CRANE.winch_limits[0], CRANE.winch_limits[1], 12):
+            for damping in (0.0, 0.3):
+                for axis in (0, 1):
+                    phi, gamma = _zero_order_hold(
+                        *rocking_axis_model(float(rho), load, damping, CRANE.gravity, axis), DT
+                    )
+                    k = rocking_lqr_gain(float(rho), load, damping, DT, weights, 0.1, CRANE.gravity, axis)
+                    eig = np.linalg.eigvals(phi - np.outer(gamma, k))
+                    assert np.max(np.abs(eig)) < 1.0 - 1e-4, (rho, damping, axis, eig)
+
+
+def test_the_rocking_design_damps_the_rocking_faster_than_the_slow_mode_design() -> None:
+    """On the seven-state model, the double pendulum's own LQR damps the box's rocking mode more than
+    the slow-mode gain fed a + e does (the reason to try it on the noisy track)."""
+    from agents.classical_model import _FIVE_OF_SEVEN, _zero_order_hold, rocking_axis_model, rocking_lqr_gain
+
+    load, rho = LoadParams(), 5.0
+    phi, gamma = _zero_order_hold(*rocking_axis_model(rho, load, 0.0, CRANE.gravity, 1), DT)
+    k5 = lqr_gain(sway_omega2(rho, load), 0.0, DT) @ _FIVE_OF_SEVEN
+    k7 = rocking_lqr_gain(rho, load, 0.0, DT, DEFAULT_WEIGHTS, 0.1, CRANE.gravity, 1)
+
+    def rocking_decay(k: np.ndarray) -> float:  # |z| per period of the fastest-turning closed-loop pole
+        eig = np.linalg.eigvals(phi - np.outer(gamma, k))
+        return float(np.abs(eig[np.argmax(np.abs(np.angle(eig)))]))
+
+    assert rocking_decay(k7) < rocking_decay(k5) - 0.01, (rocking_decay(k7), rocking_decay(k5))
+
+
+def test_the_lqr_refuses_a_bad_rocking_bound_and_reports_its_filter_only_on_the_noisy_track() -> None:
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401
+    from agents.lqr import LQRAgent
+
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="rocking"):
+            LQRAgent(rocking=bad)
+    for env_id, noisy in (("CraneWindPickPlace-v0", False), ("CraneWindNoisy-v0", True)):
+        env = gym.make(env_id)
+        agent = LQRAgent(rocking=0.1)
+        obs, info = env.reset(seed=1002)
+        for _ in range(50):
+            obs, *_ = env.step(agent.act(obs, info))
+        state = agent.observer_state
+        assert (state is not None) == noisy
+        if state is not None:
+            assert set(state) == {
+                "rope_offset",
+                "rope_offset_rate",
+                "box_offset",
+                "box_offset_rate",
+                "unexplained_force",
+            }
+            assert all(v.shape == (2,) and np.all(np.isfinite(v)) for v in state.values())
+        env.close()
+
+
+def test_the_box_offset_from_the_observation_is_c_minus_the_attachment() -> None:
+    """On a track that observes the true state, the rocking design reads e = C − P from body_z and
+    its rate from omega: checked against info's C and P, the rate against their finite difference."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401
+    from agents import load_agent
+    from agents.base import observed_load
+    from agents.lqr import box_offset
+
+    env = gym.make("CraneWindPickPlace-v0")
+    driver = load_agent("direct_zv")
+    obs, info = env.reset(seed=1003)
+    h = observed_load(obs).attach_height
+    offsets, rates = [], []
+    for _ in range(150):
+        e, ed = box_offset(obs, h)
+        truth = (np.asarray(info["load_com"]) - np.asarray(info["attachment"]))[:2]
+        np.testing.assert_allclose(e, truth, atol=1e-5)  # float32 observation
+        offsets.append(e)
+        rates.append(ed)
+        obs, _, term, trunc, info = env.step(driver.act(obs, info))
+        assert not (term or trunc)
+    env.close()
+    offsets_, rates_ = np.array(offsets), np.array(rates)
+    assert np.max(np.abs(offsets_)) > 1e-2  # the box did rock: the check is not on zeros
+    # the trapezoid rule on 0.1 s samples of a ~1 s rocking: a few per cent
+    difference = np.diff(offsets_, axis=0) / DT - 0.5 * (rates_[1:] + rates_[:-1])
+    assert np.sqrt(np.mean(difference**2)) < 0.05 * np.sqrt(np.mean(rates_**2))
 
 
 def test_the_drive_model_stops_on_the_joint_limits_as_the_drives_do() -> None:

@@ -146,7 +146,9 @@ def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
     if "plain" in name:
         assert residual is None
     else:
-        assert residual is not None and residual["reference"] == "lqr" and 0 < residual["scale"] <= 0.2
+        assert (
+            residual is not None and residual["reference"] == "lqr_pendulum" and 0 < residual["scale"] <= 0.2
+        )
     # rl-zoo3 passes every key it does not know to the algorithm: none of this script's own keys
     assert not {"residual", "eval_env_kwargs", "env_id"} & set(yaml.safe_load(path.read_text())[hp["env_id"]])
 

@@ -1,5 +1,6 @@
 # PPO for every track at once (issue #12): episodes drawn from all four tracks (CraneWindMixture-v0),
-# as a residual policy on the closed-loop LQR (agents/lqr.py), whose action it corrects by up to 0.2.
+# as a residual policy on the closed-loop LQR designed on the pendulum mode (lqr_pendulum: the
+# LQR these models were trained on), whose action it corrects by up to 0.2.
 # rl-zoo3 layout and keys only, so the same file works as
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/hyperparams/ppo_generalist.yml
@@ -9,7 +10,7 @@ CraneWindMixture-v0:
   n_envs: 16
   n_timesteps: 3000000
   vec_env_wrapper:
-    - agents.residual.ResidualVecEnv: {reference: lqr, scale: 0.2}
+    - agents.residual.ResidualVecEnv: {reference: lqr_pendulum, scale: 0.2}
   normalize: {norm_obs: true, norm_reward: true, gamma: 0.995}
   n_steps: 256
   batch_size: 512

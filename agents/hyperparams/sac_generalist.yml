@@ -1,5 +1,6 @@
 # SAC for every track at once (issue #12): episodes drawn from all four tracks (CraneWindMixture-v0),
-# as a residual policy on the closed-loop LQR (agents/lqr.py), whose action it corrects by up to 0.1.
+# as a residual policy on the closed-loop LQR designed on the pendulum mode (lqr_pendulum: the
+# LQR these models were trained on), whose action it corrects by up to 0.1.
 # rl-zoo3 layout and keys only (see ppo_generalist.yml). Chosen against two aborted runs of
 # 2026-12-16 (runs/sac_generalist_v1, _v2; SAC's tensorboard logs): with scale 0.2, raw rewards and the
 # default entropy target -4, the rollout return fell from -560 to -870 in 58 000 steps while the
@@ -13,7 +14,7 @@ CraneWindMixture-v0:
   n_envs: 16
   n_timesteps: 2000000
   vec_env_wrapper:
-    - agents.residual.ResidualVecEnv: {reference: lqr, scale: 0.1}
+    - agents.residual.ResidualVecEnv: {reference: lqr_pendulum, scale: 0.1}
   normalize: {norm_obs: true, norm_reward: true, gamma: 0.995}
   learning_rate: 3.0e-4
   buffer_size: 500000

@@ -1,0 +1,139 @@
+"""The LQR's design variants on the same selection episodes: what limits it, and how well its
+noisy-track filter tracks the load.
+
+Each variant is the shipped ``lqr`` with one setting changed (:class:`agents.lqr.LQRAgent`'s
+arguments), run on every chosen track with the same seeds. Beside the strict metrics (MODEL.md §8) it
+reports, from the true state in ``info`` (read by this script, never by the controller):
+
+* on the noisy track, the filter's error: the RMS over the last 30 s of the estimated C offset from
+  the tip, ``s = a + e`` (rope plus the box rocking on its attachment), against the truth;
+* the box's largest tilt in the last 10 s (deg, its z axis from the vertical): its rocking.
+
+Seeds are selection seeds (1000–1999): a design tool, it never looks at evaluation seeds.
+
+    python benchmarks/lqr_variants.py [--tracks noisy] [--episodes 100] [--seed 1000] [--variants lqr,lqr_pendulum]
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import crane_env  # noqa: F401  (registers the tracks)
+from agents.benchmark import resolve_tracks
+from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.benchmark.runner import run_episode
+from agents.lqr import LQRAgent
+
+#: variant -> LQRAgent keyword arguments (the first is the shipped design)
+VARIANTS: dict[str, dict[str, Any]] = {
+    "lqr": {},  # the double pendulum's LQR, rocking rate bound 0.1 m/s
+    "lqr_pendulum": {"rocking": None},  # the slow pendulum mode's LQR on s = a + e
+    "rocking_0.05": {"rocking": 0.05},
+    "rocking_0.2": {"rocking": 0.2},
+}
+
+
+class _Recorder:
+    """The LQR, with the true state and its filter's estimate logged at every step."""
+
+    def __init__(self, agent: LQRAgent) -> None:
+        self.agent = agent
+        self.rows: list[tuple[float, np.ndarray, np.ndarray | None, float]] = []
+
+    def reset(self) -> None:
+        self.agent.reset()
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        command = self.agent.act(obs, info)
+        est = self.agent.observer_state
+        s_est = None if est is None else est["rope_offset"] + est["box_offset"]
+        tip, c = (np.asarray(info[k], dtype=float) for k in ("tip", "load_com"))
+        psi, theta, _ = np.asarray(info["bryant"], dtype=float)
+        tilt = float(np.degrees(np.arccos(np.clip(np.cos(psi) * np.cos(theta), -1.0, 1.0))))
+        self.rows.append((float(info["time"]), (c - tip)[:2], s_est, tilt))
+        return command
+
+
+def _episode(job: tuple[str, str, int]) -> dict[str, Any]:
+    track_id, variant, seed = job
+    env = gym.make(track_id)
+    recorder = _Recorder(LQRAgent(**VARIANTS[variant]))
+    record = run_episode(env, recorder, seed, track=track_id, agent_name=variant)  # type: ignore[arg-type]
+    env.close()
+    t = np.array([r[0] for r in recorder.rows])
+    s_true = np.array([r[1] for r in recorder.rows])
+    # the estimate made at step k is for the period in which its command acts: the truth of step k + 1
+    error = float("nan")
+    if recorder.rows[0][2] is not None:
+        s_est = np.array([r[2] for r in recorder.rows[:-1]])
+        last30 = t[1:] >= t[-1] - 30.0
+        error = float(np.sqrt(np.mean((s_est - s_true[1:])[last30] ** 2)))
+    tilt = max(r[3] for r in recorder.rows if r[0] >= t[-1] - 10.0)
+    m = record.metrics
+    out = {
+        "track": track_id,
+        "variant": variant,
+        "seed": seed,
+        "success": bool(m.success),
+        "settle_excess": m.settle_excess,
+        "final_error": m.final_error,
+        "residual": m.residual_amplitude,
+        "filter_error": error,
+        "tilt": tilt,
+    }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = selection_parser(__doc__.split("\n\n")[0], episodes=100)
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated (default all)")
+    parser.add_argument("--tracks", default="noisy", help="comma-separated tracks (default noisy)")
+    args = parser.parse_args(argv)
+    seeds = selection_seeds(parser, args)
+    variants = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or not variants:
+        parser.error(f"--variants: unknown {unknown}; known are {list(VARIANTS)}")
+    try:
+        tracks = resolve_tracks(args.tracks)
+    except ValueError as err:
+        parser.error(str(err))
+    start = time.perf_counter()
+    jobs = [(t.id, v, s) for t in tracks for v in variants for s in seeds]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(tqdm(pool.map(_episode, jobs), total=len(jobs), desc="episodes", file=sys.stderr))
+    print(f"LQR variants, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
+    print(
+        "| track | variant | success | median t_s − T* | median final error | median residual oscillation "
+        "| filter error on s, won / lost | tilt in the last 10 s, won / lost |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+
+    def med(rs: list[dict[str, Any]], key: str, unit: str, fmt: str = ".3f") -> str:
+        values = [r[key] for r in rs if np.isfinite(r[key])]
+        return f"{statistics.median(values):{fmt}}{unit}" if values else "–"
+
+    for t in tracks:
+        for variant in variants:
+            mine = [r for r in rows if r["variant"] == variant and r["track"] == t.id]
+            won = [r for r in mine if r["success"]]
+            lost = [r for r in mine if not r["success"]]
+            print(
+                f"| {t.name} | {variant} | {len(won)}/{len(mine)} | {med(won, 'settle_excess', ' s', '.1f')} "
+                f"| {med(mine, 'final_error', ' m')} | {med(mine, 'residual', ' m')} "
+                f"| {med(won, 'filter_error', ' m')} / {med(lost, 'filter_error', ' m')} "
+                f"| {med(won, 'tilt', '°', '.1f')} / {med(lost, 'tilt', '°', '.1f')} |"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
