@@ -132,14 +132,18 @@ def discrete_axis_model(omega2: float, damping: float, dt: float) -> tuple[np.nd
     return phi, gamma.reshape(5, 1)
 
 
-@functools.lru_cache(maxsize=8192)
-def _gain(omega2: float, damping: float, dt: float, weights: LQRWeights) -> np.ndarray:
-    phi, gamma = discrete_axis_model(omega2, damping, dt)
-    q, r = weights.matrices()
+def _discrete_lqr(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The gain K (n,) of ``min Σ zᵀQz + uᵀRu`` for ``z' = Φz + Γu`` (Γ (n, 1)), read-only (cached)."""
     p = scipy.linalg.solve_discrete_are(phi, gamma, q, r)
     k = np.linalg.solve(r + gamma.T @ p @ gamma, gamma.T @ p @ phi)
     k.setflags(write=False)
-    return k.reshape(5)
+    return k.reshape(-1)
+
+
+@functools.lru_cache(maxsize=8192)
+def _gain(omega2: float, damping: float, dt: float, weights: LQRWeights) -> np.ndarray:
+    phi, gamma = discrete_axis_model(omega2, damping, dt)
+    return _discrete_lqr(phi, gamma, *weights.matrices())
 
 
 def lqr_gain(
@@ -278,11 +282,7 @@ def _rocking_gain(
     q5, r = weights.matrices()
     q = _FIVE_OF_SEVEN.T @ q5 @ _FIVE_OF_SEVEN
     q[5, 5] += 1.0 / rocking**2
-    g = gamma.reshape(7, 1)
-    p = scipy.linalg.solve_discrete_are(phi, g, q, r)
-    k = np.linalg.solve(r + g.T @ p @ g, g.T @ p @ phi)
-    k.setflags(write=False)
-    return k.reshape(7)
+    return _discrete_lqr(phi, gamma.reshape(7, 1), q, r)
 
 
 def rocking_lqr_gain(

@@ -324,7 +324,6 @@ class LQRAgent:
         i, i1 = plan.at(k), plan.at(k + 1)
         tip = self._tip(q, qd)
         rho = max(q[3], crane.winch_limits[0])
-        omega2 = sway_omega2(rho, load, g)
         s_ss = (rho + load.attach_height) * drag / g
         com_xy = tip[:2] + s
         c = com_xy - plan.com[i, :2]
@@ -360,7 +359,7 @@ class LQRAgent:
                 )
                 u[a] = -gain7 @ z
         else:
-            gain = lqr_gain(omega2, damping, dt, weights)
+            gain = lqr_gain(sway_omega2(rho, load, g), damping, dt, weights)
             u = np.array(
                 [-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)]
             )

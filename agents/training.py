@@ -7,11 +7,12 @@
 
 Read top to bottom: options -> hyperparameters (YAML, rl-zoo3 layout; the block's env id picks the
 environment) -> environments (a track's native vector env through its SB3 adapter, or one
-``CraneWindMixture-v0`` per sub-environment for the generalists; observations normalised by VecNormalize) -> model (new, or the
-last checkpoint with --resume) -> callbacks (checkpoints, evaluation on the paper scenario keeping the
-best model, TensorBoard) -> learn (Ctrl-C saves a checkpoint) -> save. Without arguments it runs a short
-PPO training (300 000 steps of the residual policy on direct_zv, a few minutes on 2 cores) and prints
-the benchmark table against the paper's replay.
+``CraneWindMixture-v0`` per sub-environment for the generalists; observations normalised by
+VecNormalize) -> model (new, or the last checkpoint with --resume) -> callbacks (checkpoints,
+evaluation on the paper scenario keeping the best model, TensorBoard) -> learn (Ctrl-C saves a
+checkpoint) -> save. Without arguments it runs a short PPO training (300 000 steps of the residual
+policy on direct_zv, a few minutes on 2 cores) and prints the benchmark table against the paper's
+replay.
 
 The hyperparameter files ship inside the package (``agents/hyperparams/``, :data:`HYPERPARAMS`), so
 this works from any directory and from an installed wheel: ``--config`` takes a path, or the name of a
