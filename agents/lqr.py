@@ -38,7 +38,7 @@ and its rate per axis with a Kalman filter on the rope-and-box double pendulum
 late, the box rocking on its attachment, which it cannot see, and an unexplained force), and predicts
 to the period in which the command acts (a Smith predictor) before applying the LQR. The box is
 assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia, on
-every track (the box does turn, tens of degrees in a minute in wind; the heading is not estimated).
+every track (the box does turn about the rope in wind; the heading is not estimated).
 Why the double pendulum: the rope angle's rate is dominated by the box's fast rocking, which moves
 C little; a simple-pendulum filter feeds it back as C's velocity and the loop excites that mode
 (``tests/test_classical.py::test_observer_tracks_c_on_the_noisy_track``: 0.025 m and 0.49 of C's
