@@ -24,11 +24,15 @@ AGENT_NAMES = (
     "direct_zvd",
     "lqr",
     "lqr_pendulum",
+    "lqr_fast",
     "classical",
     "ppo",
     "sac",
     "ppo_plain",
 )
+#: ``lqr_fast``'s clock rate: ``lqr``'s reference run 10 % fast (1.1 beat 1.0 and 1.2 on settle excess
+#: on selection seeds 1000-1019, ``benchmarks/lqr_variants.py --variants lqr,clock_1.1,clock_1.2``).
+FAST_CLOCK = 1.1
 #: The shipped trained controllers (a folder each in :data:`MODELS_DIR`).
 TRAINED_NAMES = ("ppo", "sac", "ppo_plain")
 
@@ -44,8 +48,9 @@ def load_agent(name_or_path: str | Path) -> Agent:
       feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference, designed
       on the rope-and-box double pendulum (:mod:`agents.lqr`); ``"lqr_pendulum"``: the same designed
       on the slow pendulum mode alone (the LQR before 2026-12, which ``ppo`` and ``sac`` were trained
-      on); ``"classical"``: the best classical closed-loop controller, chosen on selection seeds (the
-      LQR);
+      on); ``"lqr_fast"``: ``lqr`` with its reference run 10 % fast (``clock_rate`` 1.1, chosen on
+      selection seeds: the baseline of the clocked residuals); ``"classical"``: the best classical
+      closed-loop controller, chosen on selection seeds (the LQR);
     * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
       four tracks, residual on ``lqr_pendulum``); ``"ppo_plain"``: the same training without a
       reference controller, shipped for comparison;
@@ -77,10 +82,11 @@ def load_agent(name_or_path: str | Path) -> Agent:
         from .direct import DirectShapedAgent
 
         return DirectShapedAgent(kind=key.split("_")[1])
-    if key in ("lqr", "classical", "lqr_pendulum"):
+    if key in ("lqr", "classical", "lqr_pendulum", "lqr_fast"):
         from .lqr import LQRAgent
 
-        agent = LQRAgent(rocking=None) if key == "lqr_pendulum" else LQRAgent()
+        options = {"lqr_pendulum": {"rocking": None}, "lqr_fast": {"clock_rate": FAST_CLOCK}}
+        agent = LQRAgent(**options.get(key, {}))  # type: ignore[arg-type]
         agent.name = key
         return agent
     if key in TRAINED_NAMES:
@@ -112,4 +118,5 @@ def _trained(path: Path, name: str | None) -> Agent:
         policy,
         residual["scale"],
         name=f"{policy.name} (residual on {residual['reference']})",
+        clock=residual.get("clock", 0.0),
     )

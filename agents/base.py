@@ -54,9 +54,10 @@ class Agent(Protocol):
         """The action for this step."""
 
 
-def check_action(action: np.ndarray) -> np.ndarray:
-    """The action as float32 (4,) clipped to [−1, 1]; raises ValueError if it is not finite."""
-    a = np.asarray(action, dtype=np.float32).reshape(4)
+def check_action(action: np.ndarray, size: int = 4) -> np.ndarray:
+    """The action as float32 (size,) clipped to [−1, 1]; raises ValueError if it is not finite. The
+    env's action has 4 entries; a policy above a reference may have more (a clocked residual: 5)."""
+    a = np.asarray(action, dtype=np.float32).reshape(size)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"action: must be finite, got {a.tolist()}")
     return np.clip(a, -1.0, 1.0)

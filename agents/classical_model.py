@@ -33,6 +33,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -48,6 +49,7 @@ __all__ = [
     "STORM_WEIGHTS",
     "LQRWeights",
     "ReferencePlan",
+    "ReferenceSample",
     "axis_model",
     "closed_loop_eigenvalues",
     "discrete_axis_model",
@@ -339,6 +341,52 @@ class ReferencePlan:
     def at(self, k: int) -> int:
         """The row for step ``k`` (the last row after the end)."""
         return min(max(k, 0), len(self.q) - 1)
+
+    def sample(self, tau: float, rate: float = 1.0) -> ReferenceSample:
+        """The reference at reference time ``tau`` (control steps, fractional: linear between rows,
+        held before the first and after the last) run at ``rate`` reference steps per control step:
+        velocities scale by ``rate``, accelerations by ``rate²`` (the rate taken as constant). At an
+        integer ``tau`` and ``rate`` 1 it is exactly the plan's row."""
+        if not (math.isfinite(tau) and math.isfinite(rate)):
+            raise ValueError(f"tau, rate: expected finite numbers, got {tau!r}, {rate!r}")
+        k = math.floor(tau)
+        w = tau - k
+        i, j = self.at(k), self.at(k + 1)
+
+        def row(x: np.ndarray) -> np.ndarray:
+            return x[i] if w == 0.0 or i == j else (1.0 - w) * x[i] + w * x[j]
+
+        sample = ReferenceSample(
+            q=row(self.q),
+            qd=row(self.qd),
+            tip_velocity=row(self.tip_velocity),
+            tip_acceleration=row(self.tip_acceleration),
+            sway=row(self.sway),
+            sway_rate=row(self.sway_rate),
+            com=row(self.com),
+        )
+        if rate == 1.0:
+            return sample
+        return sample._replace(
+            qd=rate * sample.qd,
+            tip_velocity=rate * sample.tip_velocity,
+            tip_acceleration=rate * rate * sample.tip_acceleration,
+            sway_rate=rate * sample.sway_rate,
+        )
+
+
+class ReferenceSample(NamedTuple):
+    """One instant of a :class:`ReferencePlan` (:meth:`ReferencePlan.sample`), rows of its arrays:
+    q, qd (4,) (rad, m; rad/s, m/s), tip_velocity (3,) (m/s), tip_acceleration (2,) (m/s²), sway,
+    sway_rate (2,) (m, m/s), com (3,) (m)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    tip_velocity: np.ndarray
+    tip_acceleration: np.ndarray
+    sway: np.ndarray
+    sway_rate: np.ndarray
+    com: np.ndarray
 
 
 def _trapezoid(distance: float, duration: float, accel: float, n: int, dt: float) -> np.ndarray:

@@ -67,6 +67,7 @@ from .classical_model import (
     STORM_WEIGHTS,
     LQRWeights,
     ReferencePlan,
+    ReferenceSample,
     discrete_observer_model,
     lqr_gain,
     plan_reference,
@@ -74,7 +75,10 @@ from .classical_model import (
     sway_omega2,
 )
 
-__all__ = ["LQRAgent"]
+__all__ = ["MAX_CLOCK_RATE", "LQRAgent"]
+
+#: The fastest the reference may run (:attr:`LQRAgent.clock_rate`): twice the plan's own pace.
+MAX_CLOCK_RATE = 2.0
 
 _JOINTS = OBSERVATION.slice("joints")
 _RATES = OBSERVATION.slice("joint_rates")
@@ -132,6 +136,8 @@ class LQRAgent:
             rates: from ``body_z`` and ``omega`` where observed, from the filter on the noisy
             track). None: the slow-mode design on ``s = a + e`` (``lqr_pendulum``). A load without
             an attachment offset cannot rock and always gets the slow-mode design.
+        clock_rate: how fast the reference plan runs (reference steps per control step, in (0, 2]):
+            1 in real time (the shipped design); see :attr:`clock_rate`.
     """
 
     name: str = "lqr"
@@ -155,7 +161,11 @@ class LQRAgent:
         dead_time_steps: int = 1,
         per_axis: bool = True,
         rocking: float | None = 0.1,
+        clock_rate: float = 1.0,
     ) -> None:
+        self._base_clock_rate = 1.0
+        self.clock_rate = clock_rate  # validates it
+        self._base_clock_rate = self._clock_rate
         if rocking is not None and not (math.isfinite(rocking) and rocking > 0):
             raise ValueError(f"rocking: expected None or a bound > 0 (m/s), got {rocking!r}")
         self.rocking = rocking
@@ -184,7 +194,8 @@ class LQRAgent:
     # --- episode state -----------------------------------------------------------------------
     def reset(self) -> None:
         self._plan: ReferencePlan | None = None
-        self._k = 0
+        self._tau = 0.0  # the reference's clock (control steps)
+        self._clock_rate = self._base_clock_rate
         self._phi = 0.0
         self._integral = np.zeros(2)
         self._wind = np.zeros(2)
@@ -202,6 +213,21 @@ class LQRAgent:
         # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
         self._periods: list[_Period] = []
         self._estimate_now: np.ndarray | None = None
+
+    @property
+    def clock_rate(self) -> float:
+        """How fast the reference runs (reference steps per control step, -): 1 follows the plan in
+        real time; a policy above the controller may set it every step before :meth:`act`
+        (:class:`agents.residual.ResidualVecEnv` with ``clock``). It stays until set again; ``reset``
+        sets it back to the constructor's ``clock_rate``. A rate outside (0, 2] raises ValueError."""
+        return self._clock_rate
+
+    @clock_rate.setter
+    def clock_rate(self, rate: float) -> None:
+        rate = float(rate)
+        if not (math.isfinite(rate) and 0.0 < rate <= MAX_CLOCK_RATE):
+            raise ValueError(f"clock_rate: expected a rate in (0, {MAX_CLOCK_RATE}], got {rate!r}")
+        self._clock_rate = rate
 
     @property
     def observer_state(self) -> dict[str, np.ndarray] | None:
@@ -306,11 +332,12 @@ class LQRAgent:
         drag = 0.5 * crane.air_density * load.drag_coefficient * area * speed * self._wind / load.mass
         damping = 1.5 * crane.air_density * load.drag_coefficient * area * speed / load.mass
 
+        rate = self._clock_rate
         if self._noisy:
             q, qd, x_est = self._estimate(obs, joints, drag, damping)
             self._estimate_now = x_est
             s, sd = x_est[0] + x_est[2], x_est[1] + x_est[3]
-            k = self._k + self.dead_time_steps  # the command acts that many periods from now
+            tau = self._tau + self.dead_time_steps * rate  # the command acts that many periods from now
         else:
             q, qd = joints, obs[_RATES].copy()
             tip = self._tip(q, qd)
@@ -319,18 +346,18 @@ class LQRAgent:
             sd = obs[_COM_VEL][:2] - tip[3:5]
             e, ed = box_offset(obs, load.attach_height)
             x_est = np.array([s - e, sd - ed, e, ed])
-            k = self._k
-        self._k += 1
-        i, i1 = plan.at(k), plan.at(k + 1)
+            tau = self._tau
+        self._tau += rate
+        ref, ref1 = plan.sample(tau, rate), plan.sample(tau + rate, rate)
         tip = self._tip(q, qd)
         rho = max(q[3], crane.winch_limits[0])
         s_ss = (rho + load.attach_height) * drag / g
         com_xy = tip[:2] + s
-        c = com_xy - plan.com[i, :2]
-        cd = tip[3:5] + sd - (plan.tip_velocity[i, :2] + plan.sway_rate[i])
-        ds = s - plan.sway[i] - s_ss
-        dsd = sd - plan.sway_rate[i]
-        if k >= plan.end:
+        c = com_xy - ref.com[:2]
+        cd = tip[3:5] + sd - (ref.tip_velocity[:2] + ref.sway_rate)
+        ds = s - ref.sway - s_ss
+        dsd = sd - ref.sway_rate
+        if tau >= plan.end:
             self._integral = np.clip(self._integral + c * dt, -self.integral_limit, self.integral_limit)
         mean_speed = float(np.hypot(*self._mean_wind))
         mean_area = self._area(self._mean_wind, heading)
@@ -340,7 +367,7 @@ class LQRAgent:
             # the double pendulum's design: the reference's and the wind's offsets split between the
             # rope and the box as in the quasi-static hang (e = h·a/L)
             share = load.attach_height / (rho + load.attach_height)
-            offset, rate = plan.sway[i] + s_ss, plan.sway_rate[i]
+            offset, offset_rate = ref.sway + s_ss, ref.sway_rate
             u = np.empty(2)
             for a in range(2):
                 gain7 = rocking_lqr_gain(
@@ -351,9 +378,9 @@ class LQRAgent:
                         c[a],
                         cd[a],
                         x_est[0, a] - (1 - share) * offset[a],
-                        x_est[1, a] - (1 - share) * rate[a],
+                        x_est[1, a] - (1 - share) * offset_rate[a],
                         x_est[2, a] - share * offset[a],
-                        x_est[3, a] - share * rate[a],
+                        x_est[3, a] - share * offset_rate[a],
                         self._integral[a],
                     ]
                 )
@@ -363,10 +390,10 @@ class LQRAgent:
             u = np.array(
                 [-gain @ np.array([c[a], cd[a], ds[a], dsd[a], self._integral[a]]) for a in range(2)]
             )
-        accel = plan.tip_acceleration[i] + u
+        accel = ref.tip_acceleration + u
         v_des = tip[3:5] + accel * dt
         com_z = float(obs[_COM_ERR][2] + plan.target[2])
-        command = self._joint_command(q, tip, v_des, plan, i, i1, com_z=com_z)
+        command = self._joint_command(q, tip, v_des, ref, ref1, com_z=com_z)
         if self._noisy:
             self._commands.append(np.clip(command, -1.0, 1.0))
         return check_action(command)
@@ -376,19 +403,19 @@ class LQRAgent:
         q: np.ndarray,
         tip: np.ndarray,
         v_des: np.ndarray,
-        plan: ReferencePlan,
-        i: int,
-        i1: int,
+        ref: ReferenceSample,
+        ref1: ReferenceSample,
         com_z: float,
     ) -> np.ndarray:
-        """Normalised joint commands that give the tip the horizontal velocity ``v_des`` (m/s)."""
+        """Normalised joint commands that give the tip the horizontal velocity ``v_des`` (m/s), the
+        reference now (``ref``) and one control period on (``ref1``)."""
         crane = self.crane
         phi, r, th = q[0], q[1], q[2]
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
         radius = r * st - crane.boom_foot_offset
         v_rad = v_des[0] * cf + v_des[1] * sf
         v_tan = -v_des[0] * sf + v_des[1] * cf
-        qd_ref = plan.qd[i1]
+        qd_ref = ref1.qd
         dphi = v_tan / radius
         delta = v_rad - (qd_ref[1] * st + r * ct * qd_ref[2])
         w_r, w_t = self._vmax[1] * st, self._vmax[2] * r * ct
@@ -402,14 +429,14 @@ class LQRAgent:
         dth = qd_ref[2] + (1.0 - share) * delta / (r * ct)
         # the redundancy: pull (r, θ) toward the reference along the null space of the radial speed
         n = np.array([r * ct, -st])
-        e = np.array([plan.q[i1, 1] - r, plan.q[i1, 2] - th])
+        e = np.array([ref1.q[1] - r, ref1.q[2] - th])
         nu = self.null_gain * float(n @ e) / float(n @ n)
         dr += nu * n[0]
         dth += nu * n[1]
         # winch: C's height on the reference
         dz_tip = dr * ct - r * st * dth
-        dz_ref = plan.tip_velocity[i1, 2]
-        ez = com_z - plan.com[i, 2]
+        dz_ref = ref1.tip_velocity[2]
+        ez = com_z - ref.com[2]
         drho = qd_ref[3] + (dz_tip - dz_ref) + self.height_gain * ez
         return np.array([dphi, dr, dth, drho]) / self._vmax
 

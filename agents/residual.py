@@ -3,18 +3,44 @@
 The action sent to the crane is ``clip(reference(obs) + scale · policy(obs), −1, 1)``. The reference
 (e.g. ``direct_zv``) does the transport; the policy learns what it cannot: damping the sway the wind
 excites, holding the load against the wind's push. Tables must say when a controller is residual.
+
+A *clocked* residual (``clock > 0``, on a reference with a ``clock_rate``, the LQR) gives the policy
+a fifth action entry ``a₅`` that sets how fast the reference's plan runs this step,
+``clock_rate = 1 + clock · a₅``: the timing of the move, which a correction of the joint commands
+cannot change (the reference's feedback pulls the load back onto its own schedule), becomes the
+policy's to choose.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from .base import Agent, check_action
 
-__all__ = ["ResidualAgent", "ResidualVecEnv"]
+__all__ = ["ResidualAgent", "ResidualVecEnv", "clock_rate_of"]
+
+#: The env's action entries (slew, telescope, luff, winch); a clocked policy has one more.
+N_JOINTS = 4
+
+
+def clock_rate_of(action: np.ndarray, clock: float) -> float:
+    """The reference's clock rate for a clocked policy's action (its last entry, clipped to [−1, 1]):
+    ``1 + clock · a₅`` (reference steps per control step)."""
+    return 1.0 + clock * float(np.clip(action[N_JOINTS], -1.0, 1.0))
+
+
+def _check_clock(clock: float, reference: Any) -> float:
+    """``clock`` as a float in [0, 1); a clock > 0 needs a reference with a ``clock_rate``."""
+    if not (math.isfinite(clock) and 0.0 <= clock < 1.0):
+        raise ValueError(f"clock: expected a number in [0, 1), got {clock!r}")
+    if clock > 0 and not hasattr(reference, "clock_rate"):
+        raise ValueError(f"clock: the reference {getattr(reference, 'name', reference)!r} has no clock_rate")
+    return float(clock)
 
 
 class ResidualVecEnv(VecEnvWrapper):
@@ -31,16 +57,24 @@ class ResidualVecEnv(VecEnvWrapper):
         venv: the environments.
         reference: name of the reference agent for :func:`agents.load_agent` (one per sub-environment).
         scale: weight of the policy's action (-).
+        clock: 0, or the policy's authority over the reference's clock (-, in [0, 1)): the policy's
+            action then has a fifth entry, and the reference runs at ``1 + clock · a₅`` (module
+            docstring).
     """
 
-    def __init__(self, venv: VecEnv, reference: str, scale: float) -> None:
+    def __init__(self, venv: VecEnv, reference: str, scale: float, clock: float = 0.0) -> None:
         from . import load_agent
 
-        super().__init__(venv)
         if not (np.isfinite(scale) and scale > 0):
             raise ValueError(f"scale: must be > 0, got {scale!r}")
+        references = [load_agent(reference) for _ in range(venv.num_envs)]
+        self.clock = _check_clock(clock, references[0])
+        action_space = None
+        if self.clock > 0:
+            action_space = spaces.Box(-1.0, 1.0, (N_JOINTS + 1,), dtype=np.float32)
+        super().__init__(venv, action_space=action_space)
         self.reference, self.scale = reference, float(scale)
-        self.references = [load_agent(reference) for _ in range(venv.num_envs)]
+        self.references = references
         self._obs: np.ndarray | None = None
         self._infos: list[dict[str, Any]] = [{} for _ in range(venv.num_envs)]
 
@@ -54,8 +88,12 @@ class ResidualVecEnv(VecEnvWrapper):
 
     def step_async(self, actions: np.ndarray) -> None:
         assert self._obs is not None, "reset() first"
+        actions = np.asarray(actions)
+        if self.clock > 0:
+            for r, a in zip(self.references, actions):
+                r.clock_rate = clock_rate_of(a, self.clock)  # type: ignore[attr-defined]  # before it acts
         ref = np.stack([r.act(o, i) for r, o, i in zip(self.references, self._obs, self._infos)])
-        self.venv.step_async(np.clip(ref + self.scale * np.asarray(actions), -1.0, 1.0))
+        self.venv.step_async(np.clip(ref + self.scale * actions[:, :N_JOINTS], -1.0, 1.0))
 
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -91,14 +129,19 @@ class ResidualAgent:
     Args:
         reference: the reference agent; policy: the trained correction; scale: its weight.
         name: the agent's name in tables.
+        clock: 0, or the policy's authority over the reference's clock (:class:`ResidualVecEnv`).
     """
 
-    def __init__(self, reference: Agent, policy: Agent, scale: float, name: str) -> None:
+    def __init__(self, reference: Agent, policy: Agent, scale: float, name: str, clock: float = 0.0) -> None:
         self.reference, self.policy, self.scale, self.name = reference, policy, float(scale), name
+        self.clock = _check_clock(clock, reference)
 
     def reset(self) -> None:
         self.reference.reset()
         self.policy.reset()
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        return check_action(self.reference.act(obs, info) + self.scale * self.policy.act(obs, info))
+        correction = self.policy.act(obs, info)
+        if self.clock > 0:
+            self.reference.clock_rate = clock_rate_of(correction, self.clock)  # type: ignore[attr-defined]
+        return check_action(self.reference.act(obs, info) + self.scale * correction[:N_JOINTS])

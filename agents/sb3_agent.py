@@ -242,4 +242,4 @@ class SB3Agent:
         if pick is not None:
             x = x[pick]
         action, _ = self.model.predict(self._normalize(x), deterministic=True)
-        return check_action(action)
+        return check_action(action, int(np.size(action)))  # 4, or 5 for a clocked residual's policy

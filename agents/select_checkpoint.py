@@ -76,7 +76,13 @@ def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
     meta = json.loads((run / "run.json").read_text())
     residual = meta.get("residual")
     if residual:
-        return ResidualAgent(load_agent(residual["reference"]), policy, residual["scale"], name=model.stem)
+        return ResidualAgent(
+            load_agent(residual["reference"]),
+            policy,
+            residual["scale"],
+            name=model.stem,
+            clock=residual.get("clock", 0.0),
+        )
     return policy
 
 

@@ -231,7 +231,7 @@ def load_hyperparams(path: Path) -> dict[str, Any]:
 
 
 def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
-    """The residual set-up of a YAML block, ``{reference: agent name, scale: weight (-)}`` or None: this
+    """The residual set-up of a YAML block, ``{reference, scale[, clock]}`` (agent name, weight (-), clock (-)) or None: this
     script's ``residual`` key, or rl-zoo3's ``vec_env_wrapper`` naming :class:`agents.residual.ResidualVecEnv`
     with its keyword arguments (the spelling ``python -m rl_zoo3.train --conf-file`` understands)."""
     if hp.get("residual"):
@@ -248,8 +248,10 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
         if not found:
             return None
         residual = dict(found[0][RESIDUAL_WRAPPER] or {})
-    if set(residual) != {"reference", "scale"}:
-        raise ValueError(f"residual: expected the keys reference and scale, got {residual!r}")
+    if not {"reference", "scale"} <= set(residual) <= {"reference", "scale", "clock"}:
+        raise ValueError(
+            f"residual: expected the keys reference, scale and optionally clock, got {residual!r}"
+        )
     return residual
 
 
@@ -336,7 +338,7 @@ def make_vec_env(
     if residual:
         from .residual import ResidualVecEnv
 
-        venv = ResidualVecEnv(venv, residual["reference"], residual["scale"])
+        venv = ResidualVecEnv(venv, residual["reference"], residual["scale"], residual.get("clock", 0.0))
     return VecMonitor(venv)
 
 

@@ -325,7 +325,8 @@ def test_a_joint_on_its_bound_hands_the_radial_motion_to_the_other() -> None:
     tip = agent._tip(start, np.zeros(4))
 
     def command() -> np.ndarray:  # 1 m/s radially out (φ = 0: along x)
-        return agent._joint_command(start, tip, np.array([1.0, 0.0]), plan, 0, 1, com_z=float(plan.com[0, 2]))
+        ref, ref1 = plan.sample(0.0), plan.sample(1.0)
+        return agent._joint_command(start, tip, np.array([1.0, 0.0]), ref, ref1, com_z=float(plan.com[0, 2]))
 
     out = command()
     assert abs(out[1]) < 1e-3 and out[2] > 0.0  # the telescope on its 20 m bound takes no share: the luff all

@@ -20,7 +20,13 @@ from crane_env.envs.mixture import ALL_TRACKS, TrackMixtureEnv
 from crane_env.envs.tracks import track
 
 ROOT = Path(__file__).resolve().parent.parent
-GENERALIST_CONFIGS = ("ppo_generalist.yml", "sac_generalist.yml", "ppo_plain_generalist.yml")
+GENERALIST_CONFIGS = (
+    "ppo_generalist.yml",
+    "sac_generalist.yml",
+    "ppo_plain_generalist.yml",
+    "ppo_clock_generalist.yml",
+    "sac_clock_generalist.yml",
+)
 
 
 def _rollout(env: gym.Env, seed: int, steps: int) -> tuple[list[str], np.ndarray]:
@@ -145,6 +151,8 @@ def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
     residual = training.residual_of(hp)
     if "plain" in name:
         assert residual is None
+    elif "clock" in name:  # the clocked residuals: on the LQR, which has a clock
+        assert residual == {"reference": "lqr", "scale": 0.1, "clock": 0.5}
     else:
         assert (
             residual is not None and residual["reference"] == "lqr_pendulum" and 0 < residual["scale"] <= 0.2
@@ -165,6 +173,10 @@ def test_residual_of_reads_both_spellings_and_refuses_others() -> None:
         training.residual_of({"vec_env_wrapper": "some.Other"})
     with pytest.raises(ValueError, match="residual"):
         training.residual_of({"vec_env_wrapper": [{training.RESIDUAL_WRAPPER: {"reference": "lqr"}}]})
+    clocked = {"reference": "lqr", "scale": 0.1, "clock": 0.5}  # the clocked residual's optional key
+    assert training.residual_of({"vec_env_wrapper": [{training.RESIDUAL_WRAPPER: clocked}]}) == clocked
+    with pytest.raises(ValueError, match="residual"):
+        training.residual_of({"residual": {**clocked, "tempo": 2}})
 
 
 def test_a_block_for_an_unknown_env_is_refused(tmp_path: Path) -> None:
