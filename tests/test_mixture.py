@@ -26,6 +26,7 @@ GENERALIST_CONFIGS = (
     "ppo_plain_generalist.yml",
     "ppo_clock_generalist.yml",
     "sac_clock_generalist.yml",
+    "ppo_clock_generalist_lr3.yml",
 )
 
 
@@ -196,10 +197,11 @@ _ZooLoader.add_constructor(
 )
 
 
-def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: Path) -> None:
+@pytest.mark.parametrize("name", ["ppo_generalist.yml", "ppo_clock_generalist.yml"])
+def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: Path, name: str) -> None:
     """A new user's command: rl-zoo3 with ``--conf-file`` reproduces the shipped configuration (here
-    with fewer envs and steps), residual wrapper and normalisation included."""
-    conf = ROOT / "agents/hyperparams/ppo_generalist.yml"
+    with fewer envs and steps), residual wrapper (the clocked one too) and normalisation included."""
+    conf = ROOT / "agents/hyperparams" / name
     res = subprocess.run(
         [
             sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CraneWindMixture-v0",
@@ -219,4 +221,6 @@ def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: 
     model = PPO.load(run / "CraneWindMixture-v0.zip", device="cpu")
     assert model.num_timesteps == 512
     assert model.n_epochs == ours["n_epochs"] and model.gamma == ours["gamma"]
+    # the clocked residual's policy has the fifth action entry, the reference's clock
+    assert model.action_space.shape == ((5,) if "clock" in name else (4,))
     assert (run / "CraneWindMixture-v0" / "vecnormalize.pkl").exists()
