@@ -69,11 +69,14 @@ def plot_learning_curves(
         data = np.load(run / "evaluations.npz")
         steps, returns = data["timesteps"], data["results"]
         meta = json.loads((run / "run.json").read_text()) if (run / "run.json").exists() else {}
-        label = meta.get("algo", run.name).upper()
-        if meta.get("residual"):
-            label += f" (residual on {meta['residual']['reference']})"
+        label = f"{run.name}: {meta.get('algo', '?').upper()}"
+        residual = meta.get("residual")
+        if residual:
+            label += f", residual on {residual['reference']}"
+            if residual.get("clock"):
+                label += f", clock ±{residual['clock']:g}"
         elif meta:
-            label += " (plain)"
+            label += ", plain"
         mean, std = returns.mean(axis=1), returns.std(axis=1)
         ax.plot(steps, mean, label=label)
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)

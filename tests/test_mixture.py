@@ -27,6 +27,7 @@ GENERALIST_CONFIGS = (
     "ppo_clock_generalist.yml",
     "sac_clock_generalist.yml",
     "ppo_clock_generalist_lr3.yml",
+    "ppo_clock_generalist_sde.yml",
 )
 
 
