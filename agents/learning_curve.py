@@ -17,6 +17,9 @@ import numpy as np
 
 __all__ = ["main", "plot_learning_curves"]
 
+#: (colour, line style) of the reference lines, in the order given
+_REFERENCE_STYLES = [("k", "--"), ("tab:red", ":"), ("tab:gray", "-.")]
+
 
 def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     """The episode returns of ``agent_name`` (:func:`agents.load_agent`) on the evaluation episodes of
@@ -55,9 +58,11 @@ def plot_learning_curves(
     out: Path,
     title: str = "CraneWind-v0: evaluation on the paper scenario",
     references: dict[str, np.ndarray] | None = None,
+    ylim: tuple[float, float] | None = None,
 ) -> Path:
     """Plot each run's ``evaluations.npz`` (mean ± std of the episode return per evaluation) to ``out``,
-    with each reference's mean return (see :func:`reference_returns`) as a horizontal line."""
+    with each reference's mean return (see :func:`reference_returns`) as a horizontal line; ``ylim``
+    (low, high) bounds the return axis."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,8 +85,12 @@ def plot_learning_curves(
         mean, std = returns.mean(axis=1), returns.std(axis=1)
         ax.plot(steps, mean, label=label)
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
-    for name, ref in (references or {}).items():
-        ax.axhline(float(ref.mean()), color="k", ls="--", lw=1, label=f"{name} alone (mean)")
+    for (name, ref), (color, ls) in zip((references or {}).items(), _REFERENCE_STYLES * 4):
+        ax.axhline(
+            float(ref.mean()), color=color, ls=ls, lw=1.2, label=f"{name} alone (mean {ref.mean():.0f})"
+        )
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return (mean ± std over evaluation episodes)")
     ax.set_title(title)
@@ -101,7 +110,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--reference", action="append", default=[], help="agent name to draw on the same episodes"
     )
+    parser.add_argument(
+        "--ylim", nargs=2, type=float, default=None, metavar=("LOW", "HIGH"), help="bounds of the return axis"
+    )
     args = parser.parse_args(argv)
+    if args.ylim is not None and not args.ylim[0] < args.ylim[1]:
+        parser.error(f"--ylim: expected LOW < HIGH, got {args.ylim}")
     for run in args.runs:
         if not (run / "evaluations.npz").exists():
             parser.error(f"{run}: no evaluations.npz (not a train.py run folder?)")
@@ -118,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
         refs = {name: reference_returns(args.runs[0], name) for name in args.reference}
     except (ValueError, KeyError, FileNotFoundError) as err:
         parser.error(f"--reference: {err}")
-    print(plot_learning_curves(args.runs, args.out, title=title, references=refs))
+    ylim = tuple(args.ylim) if args.ylim is not None else None
+    print(plot_learning_curves(args.runs, args.out, title=title, references=refs, ylim=ylim))  # type: ignore[arg-type]
     return 0
 
 

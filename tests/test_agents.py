@@ -86,9 +86,13 @@ def test_shipped_models_load_and_act(name: str) -> None:
     infos = _episode(agent, steps=100)
     assert len(infos) > 1
     meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
-    # the generalists (issue #12): trained on every track, residual on the LQR except the plain one
+    # the generalists (issue #12): trained on every track, residual on the LQR except the plain one;
+    # ppo is the clocked residual on lqr (since 2026-12-17), sac the residual on lqr_pendulum
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
-    assert (meta["residual"] or {}).get("reference") == (None if name == "ppo_plain" else "lqr_pendulum")
+    reference = {"ppo": "lqr", "sac": "lqr_pendulum", "ppo_plain": None}[name]
+    assert (meta["residual"] or {}).get("reference") == reference
+    assert (meta["residual"] or {}).get("clock", 0.0) == (0.5 if name == "ppo" else 0.0)
+    assert getattr(agent, "clock", 0.0) == (0.5 if name == "ppo" else 0.0)  # load_agent built it so
     # the shipped YAML reproduces the shipped run's configuration (train.py --config, rl-zoo3 --conf-file)
     from agents import training
     from crane_env.envs.tracks import seed_range
