@@ -241,6 +241,37 @@ def test_learning_curve_plot(tmp_path: Path) -> None:
     out = tmp_path / "lc.png"
     assert plot_main([str(run), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 5000
+    # the return axis bounded; inverted bounds are a usage error (exit 2), no figure written
+    assert plot_main([str(run), "--out", str(tmp_path / "lim.png"), "--ylim", "-5", "1"]) == 0
+    assert (tmp_path / "lim.png").stat().st_size > 5000
+    with pytest.raises(SystemExit) as exc:
+        plot_main([str(run), "--out", str(tmp_path / "bad.png"), "--ylim", "1", "-5"])
+    assert exc.value.code == 2 and not (tmp_path / "bad.png").exists()
+
+
+def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    from agents import learning_curve
+
+    run = tmp_path / "clocked"
+    run.mkdir()
+    np.savez(run / "evaluations.npz", timesteps=np.array([1, 2]), results=np.zeros((2, 2)))
+    (run / "run.json").write_text(
+        json.dumps({"algo": "ppo", "residual": {"reference": "lqr", "scale": 0.1, "clock": 0.5}})
+    )
+    labels: list[str] = []
+    real = Figure.savefig
+
+    def grab(fig: Figure, *args: object, **kwargs: object) -> None:
+        labels.extend(t.get_text() for t in fig.axes[0].get_legend().get_texts())
+        real(fig, *args, **kwargs)
+
+    import unittest.mock
+
+    with unittest.mock.patch.object(Figure, "savefig", grab):
+        learning_curve.plot_learning_curves([run], tmp_path / "x.png", references={"lqr": np.array([-2.0])})
+    assert labels == ["clocked: PPO, residual on lqr, clock ±0.5", "lqr alone (mean -2)"]
 
 
 def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
