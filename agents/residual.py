@@ -29,7 +29,7 @@ N_JOINTS = 4
 
 
 def clock_rate_of(action: np.ndarray, clock: float) -> float:
-    """The reference's clock rate for a clocked policy's action (its last entry, clipped to [−1, 1]):
+    """The reference's clock rate for a clocked policy's action (its fifth entry, clipped to [−1, 1]):
     ``1 + clock · a₅`` (reference steps per control step)."""
     return 1.0 + clock * float(np.clip(action[N_JOINTS], -1.0, 1.0))
 
