@@ -1,6 +1,7 @@
 # ppo_clock_generalist.yml with three times the learning rate (3e-4): the clocked PPO at 1e-4 had
-# moved its mean clock rate only to 1.00-1.05 after 0.4 M steps (2026-12-17), where a constant 1.1
-# already pays (lqr_fast). Everything else as ppo_clock_generalist.yml, whose comments say why.
+# not raised its evaluation return above the LQR's own in 0.4 M steps (2026-12-17, its
+# evaluations.npz), where a constant clock of 1.1 already pays (lqr_fast). Everything else as
+# ppo_clock_generalist.yml, whose comments say why.
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/hyperparams/ppo_clock_generalist_lr3.yml
 CraneWindMixture-v0:

@@ -1,9 +1,10 @@
 # ppo_clock_generalist_lr3.yml with state-dependent exploration (gSDE, one noise draw per rollout of
 # 256 steps): the clock integrates its rate, so per-step white noise on it averages out over the move
 # and says little about the mean; noise that is a smooth function of the state keeps one episode's
-# clock consistently faster or slower. log_std_init -4: gSDE's noise is the 128 latent features
-# times this std (about 0.1 of the action at -4). (2026-12-17; the white-noise runs' evaluation
-# return stayed at the LQR's own, -358 against -356, for 0.7 M steps.)
+# clock consistently faster or slower. log_std_init -4, not -2: gSDE's noise is the sum over the
+# 128 latent features times this std, so a smaller std gives a noise of the white-noise runs' order.
+# (2026-12-17; the white-noise runs' evaluation return stayed at the LQR's own, -358 against -356,
+# for 0.7 M steps.)
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/hyperparams/ppo_clock_generalist_sde.yml
 CraneWindMixture-v0:
