@@ -163,6 +163,7 @@ class LQRAgent:
         rocking: float | None = 0.1,
         clock_rate: float = 1.0,
     ) -> None:
+        self._clock_rate: float = 1.0
         self.clock_rate = clock_rate  # validates it
         self._base_clock_rate = self._clock_rate  # what reset() restores
         if rocking is not None and not (math.isfinite(rocking) and rocking > 0):
