@@ -11,7 +11,15 @@ from pathlib import Path
 
 from .base import Agent, check_action
 
-__all__ = ["AGENT_NAMES", "MODELS_DIR", "TRAINED_NAMES", "Agent", "check_action", "load_agent"]
+__all__ = [
+    "AGENT_NAMES",
+    "MODELS_DIR",
+    "TRAINED_NAMES",
+    "Agent",
+    "check_action",
+    "load_agent",
+    "with_reference",
+]
 
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -104,20 +112,37 @@ def load_agent(name_or_path: str | Path) -> Agent:
 
 
 def _trained(path: Path, name: str | None) -> Agent:
-    """A run of train.py: the policy alone, or reference + policy for a residual run."""
+    """A run of train.py: the policy alone, or reference + policy for a residual or scheduled run."""
     from .sb3_agent import SB3Agent, read_run_json, resolve_model, run_json_of
 
     policy = SB3Agent(path, name=name)
     meta = run_json_of(resolve_model(path)[0])
-    residual = read_run_json(meta).get("residual") if meta is not None else None
-    if not residual:
-        return policy
-    from .residual import ResidualAgent
+    return with_reference(policy, read_run_json(meta) if meta is not None else {}, policy.name)
 
-    return ResidualAgent(
-        load_agent(residual["reference"]),
-        policy,
-        residual["scale"],
-        name=f"{policy.name} (residual on {residual['reference']})",
-        clock=residual.get("clock", 0.0),
-    )
+
+def with_reference(policy: Agent, meta: dict, name: str) -> Agent:
+    """The agent a trained policy stands for, by its run's ``run.json`` (``meta``): the policy itself;
+    a :class:`~agents.residual.ResidualAgent` (``residual``: reference + scaled correction); or a
+    :class:`~agents.clock_schedule.ScheduledAgent` (``schedule``: the policy sets the reference's clock)."""
+    residual, schedule = meta.get("residual"), meta.get("schedule")
+    if schedule:
+        from .clock_schedule import ScheduledAgent
+
+        return ScheduledAgent(
+            load_agent(schedule["reference"]),
+            policy,
+            schedule["clock"],
+            schedule.get("period", 0),
+            name=f"{name} (clock schedule of {schedule['reference']})",
+        )
+    if residual:
+        from .residual import ResidualAgent
+
+        return ResidualAgent(
+            load_agent(residual["reference"]),
+            policy,
+            residual["scale"],
+            name=f"{name} (residual on {residual['reference']})",
+            clock=residual.get("clock", 0.0),
+        )
+    return policy

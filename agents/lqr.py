@@ -230,6 +230,12 @@ class LQRAgent:
         self._clock_rate = rate
 
     @property
+    def base_clock_rate(self) -> float:
+        """The constructor's ``clock_rate`` (-): what :meth:`reset` restores, and the rate a scheduler
+        above the controller (:class:`agents.clock_schedule.ClockScheduleEnv`) varies about."""
+        return self._base_clock_rate
+
+    @property
     def observer_state(self) -> dict[str, np.ndarray] | None:
         """The noisy-track filter's last estimate, per world axis (x, y), predicted to the period in
         which the last command acts (``dead_time_steps`` ahead), for logs and diagnostics:

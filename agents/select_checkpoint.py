@@ -69,21 +69,14 @@ def _load_candidate(spec: str) -> Agent:
 
 
 def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
-    from . import load_agent
-    from .residual import ResidualAgent
+    from . import with_reference
 
     policy = SB3Agent(model, stats=stats)
     meta = json.loads((run / "run.json").read_text())
-    residual = meta.get("residual")
-    if residual:
-        return ResidualAgent(
-            load_agent(residual["reference"]),
-            policy,
-            residual["scale"],
-            name=model.stem,
-            clock=residual.get("clock", 0.0),
-        )
-    return policy
+    agent = with_reference(policy, meta, model.stem)
+    if agent is not policy:
+        agent.name = model.stem  # the candidate's name in the selection table
+    return agent
 
 
 def _copy(src: Path, dst: Path) -> None:

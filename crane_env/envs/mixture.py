@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 from .crane_wind import CraneWindEnv
-from .episode import check_seed
+from .episode import EnvOptions, Episode, check_seed
 from .tracks import TRACKS, track
 
 __all__ = ["ALL_TRACKS", "TrackMixtureEnv"]
@@ -86,6 +86,17 @@ class TrackMixtureEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         obs, reward, terminated, truncated, info = self._env.step(action)
         return obs, reward, terminated, truncated, {**info, "track": self.track}
+
+    @property
+    def options(self) -> EnvOptions:
+        """The :class:`~crane_env.envs.CraneWindEnv` options of this episode's track (its
+        ``max_episode_steps``, ``crane_params``, …)."""
+        return self._env.options
+
+    @property
+    def episode(self) -> Episode:
+        """This episode's draw on its track (task, load, wind: :class:`~crane_env.envs.episode.Episode`)."""
+        return self._env.episode
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         return self._env.render()

@@ -1,0 +1,162 @@
+"""A clock schedule: an RL policy that chooses how fast a classical controller's reference plan runs.
+
+The classical controller (a reference with a ``clock_rate``, the LQR) does all of the anti-sway
+control; the policy only sets its clock, ``clock_rate = base + clock · a`` with ``a`` in [−1, 1] and
+``base`` the reference's own rate (``lqr_fast``: 1.1). It decides once per episode from the first
+observation (``period`` 0), or every ``period`` control steps, and the rate holds in between.
+
+Why this design (issue #12): the per-step clocked residual (:mod:`agents.residual`) learned nothing
+the constant ``lqr_fast`` does not do, and the env's reward does not rank the rates as the strict
+metrics do: on training seeds the return keeps rising up to a rate of 1.3–1.4 while the median settle
+excess is best at 1.1–1.3 and varies from track to track. So the schedule is trained on the quantity
+the benchmark measures instead: its reward is minus the time C spends outside the settle radius
+(:data:`crane_env.metrics.TOLERANCE`, s), and a failure costs the rest of the scheduled episode. Summed
+over an episode that is the settle time t_s when C enters the radius once and stays.
+
+The reward is computed from ``info`` (the true state), as any reward is; the policy and the reference
+act on the observation alone.
+
+* :class:`ClockScheduleEnv`: the training wrapper (one environment, rl-zoo3's ``env_wrapper``);
+* :class:`ScheduledAgent`: the same at evaluation, behind the :class:`~agents.base.Agent` interface.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from crane_env.metrics import TOLERANCE
+
+from .base import Agent, check_action
+
+__all__ = ["SCHEDULE_WRAPPER", "ClockScheduleEnv", "ScheduledAgent", "check_schedule", "schedule_rate"]
+
+#: rl-zoo3's ``env_wrapper`` entry for the schedule (``agents.training.schedule_of``).
+SCHEDULE_WRAPPER = "agents.clock_schedule.ClockScheduleEnv"
+
+
+def schedule_rate(action: np.ndarray, base: float, clock: float) -> float:
+    """The reference's clock rate for the policy's action (one entry, clipped to [−1, 1]):
+    ``base + clock · a`` (reference steps per control step, -)."""
+    a = np.asarray(action, dtype=np.float64).reshape(-1)
+    if a.size != 1 or not np.isfinite(a[0]):
+        raise ValueError(f"action: expected one finite number (the clock), got {a.tolist()}")
+    return base + clock * float(np.clip(a[0], -1.0, 1.0))
+
+
+def check_schedule(reference: Any, clock: float, period: int) -> tuple[float, float, int]:
+    """(base rate, clock, period), validated: the reference must have a ``base_clock_rate``; ``clock`` in
+    (0, 1) and ``period`` ≥ 0 (control steps; 0 = once per episode), and every rate the policy can set,
+    base ± clock, must be one the reference accepts (> 0). ValueError naming the field otherwise."""
+    if not hasattr(reference, "base_clock_rate"):
+        raise ValueError(
+            f"reference: {getattr(reference, 'name', reference)!r} has no clock_rate to schedule"
+        )
+    if not (isinstance(clock, (int, float)) and math.isfinite(clock) and 0.0 < clock < 1.0):
+        raise ValueError(f"clock: expected a number in (0, 1), got {clock!r}")
+    if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 0:
+        raise ValueError(
+            f"period: expected an integer >= 0 (control steps; 0 = once per episode), got {period!r}"
+        )
+    base = float(reference.base_clock_rate)
+    if base - clock <= 0:
+        raise ValueError(f"clock: {clock} would stop or reverse the reference's clock (base rate {base})")
+    try:  # the reference refuses a rate it cannot run
+        reference.clock_rate = base + clock
+    except ValueError as err:
+        raise ValueError(f"clock: {clock} would take the reference past the rates it runs ({err})") from None
+    reference.clock_rate = base
+    return base, float(clock), int(period)
+
+
+class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
+    """The environment seen by a clock schedule: one step sets the reference's clock rate, then the
+    reference drives ``period`` control steps (or to the episode's end).
+
+    Observation: the wrapped environment's, at the decision. Action: one entry in [−1, 1], the clock
+    (module docstring). Reward (s, ≤ 0): minus the time C was farther than
+    :data:`~crane_env.metrics.TOLERANCE` from the target during the step's control steps (0.1 s
+    each); on a failure, minus also the rest of the scheduled episode. ``info`` is the last control
+    step's, plus ``control_steps`` (how many this step took). :attr:`control_steps_total` counts every
+    control step since construction (the env-steps of a training run).
+
+    Args:
+        env: a CraneWind environment or ``CraneWindMixture-v0`` (anything with ``options`` and the
+            CraneWind ``info``).
+        reference: name of the reference agent for :func:`agents.load_agent` (e.g. ``"lqr_fast"``).
+        clock: the policy's authority over the rate (-, in (0, 1)).
+        period: control steps per decision (0: one decision per episode, at the reset).
+
+    Raises:
+        ValueError: naming ``reference``, ``clock`` or ``period`` (see :func:`check_schedule`).
+    """
+
+    def __init__(self, env: gym.Env, reference: str, clock: float, period: int = 0) -> None:
+        from . import load_agent
+
+        super().__init__(env)
+        self.reference_name = reference
+        self.reference = load_agent(reference)
+        self.base_rate, self.clock, self.period = check_schedule(self.reference, clock, period)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        self.control_steps_total = 0
+        self._obs: np.ndarray | None = None
+        self._info: dict[str, Any] = {}
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.reference.reset()
+        self._obs, self._info = obs, info
+        return obs, info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._obs is None:
+            raise RuntimeError("ClockScheduleEnv: reset() before step()")
+        self.reference.clock_rate = schedule_rate(action, self.base_rate, self.clock)  # type: ignore[attr-defined]
+        options = self.env.unwrapped.options  # type: ignore[attr-defined]
+        dt = float(options.crane_params.control_period)
+        outside, steps = 0, 0
+        obs, info = self._obs, self._info
+        terminated = truncated = False
+        while not (terminated or truncated) and (self.period == 0 or steps < self.period):
+            obs, _, terminated, truncated, info = self.env.step(self.reference.act(obs, info))
+            steps += 1
+            outside += int(float(info["position_error"]) > TOLERANCE)
+        self.control_steps_total += steps
+        reward = -dt * outside
+        if info["failure"] is not None:  # the rest of the scheduled episode counts as outside
+            reward -= max(0.0, options.max_episode_steps * dt - float(info["time"]))
+        self._obs, self._info = obs, info
+        return obs, reward, terminated, truncated, {**info, "control_steps": steps}
+
+
+class ScheduledAgent:
+    """A reference agent whose clock a trained policy sets (the evaluation twin of
+    :class:`ClockScheduleEnv`): at the first step of an episode and every ``period`` steps after it,
+    ``policy.act(obs)`` gives the clock; the reference's command is the action.
+
+    Args:
+        reference: the reference agent (with a ``clock_rate``); policy: the trained schedule (one action
+        entry); clock, period: as :class:`ClockScheduleEnv`; name: the agent's name in tables.
+    """
+
+    def __init__(self, reference: Agent, policy: Agent, clock: float, period: int, name: str) -> None:
+        self.reference, self.policy, self.name = reference, policy, name
+        self.base_rate, self.clock, self.period = check_schedule(reference, clock, period)
+        self._steps = 0
+
+    def reset(self) -> None:
+        self.reference.reset()
+        self.policy.reset()
+        self._steps = 0
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        if self._steps == 0 or (self.period > 0 and self._steps % self.period == 0):
+            rate = schedule_rate(self.policy.act(obs, info), self.base_rate, self.clock)
+            self.reference.clock_rate = rate  # type: ignore[attr-defined]
+        self._steps += 1
+        return check_action(self.reference.act(obs, info))

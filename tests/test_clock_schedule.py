@@ -1,0 +1,188 @@
+"""The clock schedule: a policy that only sets the LQR's clock rate (``agents.clock_schedule``), its
+training wrapper, its evaluation agent, and how train.py and ``load_agent`` carry it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import agents
+import crane_env  # noqa: F401  (registers the tracks)
+from agents.benchmark import run_episode
+from agents.clock_schedule import ClockScheduleEnv, ScheduledAgent, check_schedule, schedule_rate
+from agents.lqr import LQRAgent
+from agents.training import schedule_of
+from crane_env.envs.mixture import TrackMixtureEnv
+from crane_env.metrics import TOLERANCE
+
+WRAPPER = "agents.clock_schedule.ClockScheduleEnv"
+
+
+class _ObsPolicy:
+    """A deterministic stand-in for a trained schedule: the clock from the observation."""
+
+    name = "obs_policy"
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        self.calls += 1
+        return np.array([np.tanh(3.0 * obs[0] + obs[1])], dtype=np.float32)
+
+
+def _outside_seconds(record: Any, dt: float) -> float:
+    """The time C was outside the settle radius after the reset, from a benchmark record's samples."""
+    distance = np.linalg.norm(record.com[1:] - record.target, axis=1)
+    return dt * int(np.sum(distance > TOLERANCE))
+
+
+def test_the_rate_is_base_plus_clock_times_the_clipped_action() -> None:
+    assert schedule_rate(np.array([0.5]), 1.1, 0.3) == pytest.approx(1.25)
+    assert schedule_rate(np.array([-7.0]), 1.1, 0.3) == pytest.approx(0.8)  # clipped to −1
+    for bad in (np.array([np.nan]), np.array([0.1, 0.2])):
+        with pytest.raises(ValueError, match="action"):
+            schedule_rate(bad, 1.1, 0.3)
+
+
+@pytest.mark.parametrize(
+    ("reference", "clock", "period", "field"),
+    [
+        ("zv", 0.3, 0, "reference"),  # no clock to schedule
+        ("lqr_fast", 0.0, 0, "clock"),
+        ("lqr_fast", 1.0, 0, "clock"),
+        ("lqr_fast", float("nan"), 0, "clock"),
+        ("lqr_fast", 0.95, 0, "clock"),  # 1.1 + 0.95 is past the LQR's fastest rate (2)
+        ("lqr_fast", 0.3, -1, "period"),
+        ("lqr_fast", 0.3, 2.5, "period"),
+        ("lqr_fast", 0.3, True, "period"),
+    ],
+)
+def test_a_bad_schedule_is_refused_naming_the_field(
+    reference: str, clock: float, period: Any, field: str
+) -> None:
+    with pytest.raises(ValueError, match=field):
+        check_schedule(agents.load_agent(reference), clock, period)
+    with pytest.raises(ValueError, match=field):
+        ClockScheduleEnv(TrackMixtureEnv(), reference, clock, period)
+
+
+def test_one_decision_per_episode_is_the_lqr_at_that_rate_and_its_reward_the_time_outside() -> None:
+    """period 0: one step runs the whole episode. Its trajectory is bitwise that of ``LQRAgent`` at the
+    chosen rate, and its reward is minus the time outside the radius, counted from the samples."""
+    env = ClockScheduleEnv(TrackMixtureEnv(tracks=["pick_and_place"]), "lqr_fast", clock=0.3)
+    assert env.action_space.shape == (1,) and env.base_rate == pytest.approx(1.1)
+    env.reset(seed=4321)
+    _, reward, terminated, truncated, info = env.step(np.array([0.5], dtype=np.float32))
+    assert terminated or truncated
+    steps = env.unwrapped.options.max_episode_steps  # type: ignore[attr-defined]
+    assert info["control_steps"] == steps == env.control_steps_total
+    # the same episode, driven by the LQR at rate 1.1 + 0.3 · 0.5 through the benchmark's loop
+    twin = TrackMixtureEnv(tracks=["pick_and_place"])
+    record = run_episode(twin, LQRAgent(clock_rate=1.25), 4321, track="mix", agent_name="lqr")
+    assert np.array_equal(record.com[-1], np.asarray(info["load_com"]))
+    dt = env.unwrapped.options.crane_params.control_period  # type: ignore[attr-defined]
+    assert reward == pytest.approx(-_outside_seconds(record, dt), abs=1e-9)
+    assert reward < 0  # C starts far from the target
+
+
+def test_a_decision_every_period_steps_matches_the_scheduled_agent() -> None:
+    """period 100: the wrapper's decisions and the evaluation agent's give the same trajectory, and the
+    rewards add up to the episode's time outside the radius."""
+    period, seed = 100, 77
+    policy = _ObsPolicy()
+    env = ClockScheduleEnv(TrackMixtureEnv(tracks=["storm"]), "lqr_fast", clock=0.3, period=period)
+    obs, info = env.reset(seed=seed)
+    total, decisions, counts = 0.0, 0, []
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
+        total += reward
+        decisions += 1
+        counts.append(info["control_steps"])
+        done = terminated or truncated
+    assert counts[:-1] == [period] * (len(counts) - 1) and 0 < counts[-1] <= period
+    agent = ScheduledAgent(agents.load_agent("lqr_fast"), _ObsPolicy(), 0.3, period, name="scheduled")
+    twin = TrackMixtureEnv(tracks=["storm"])
+    record = run_episode(twin, agent, seed, track="mix", agent_name="scheduled")
+    assert agent.policy.calls == decisions  # type: ignore[attr-defined]
+    assert np.array_equal(record.com[-1], np.asarray(info["load_com"]))
+    dt = env.unwrapped.options.crane_params.control_period  # type: ignore[attr-defined]
+    if record.metrics.failure is None:
+        assert total == pytest.approx(-_outside_seconds(record, dt), abs=1e-9)
+
+
+def test_a_failure_costs_the_rest_of_the_episode() -> None:
+    """A sway limit the move must break ends the episode early; the reward counts the rest as outside,
+    so it is minus the whole scheduled episode (C starts far from the target and never arrives)."""
+    env = ClockScheduleEnv(TrackMixtureEnv(tracks=["paper"], max_sway=np.radians(0.5)), "lqr_fast", 0.3)
+    env.reset(seed=5)
+    _, reward, terminated, _, info = env.step(np.zeros(1, dtype=np.float32))
+    assert terminated and info["failure"] is not None
+    options = env.unwrapped.options  # type: ignore[attr-defined]
+    assert info["control_steps"] < options.max_episode_steps
+    assert reward == pytest.approx(-options.max_episode_steps * options.crane_params.control_period, abs=1e-9)
+
+
+def test_the_wrapper_refuses_a_step_before_reset_and_a_nan_clock() -> None:
+    env = ClockScheduleEnv(TrackMixtureEnv(), "lqr_fast", 0.3)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(1))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([np.nan]))
+
+
+def test_schedule_of_reads_rl_zoo3s_env_wrapper_and_refuses_what_it_does_not_know() -> None:
+    hp: dict[str, Any] = {"env_wrapper": [{WRAPPER: {"reference": "lqr_fast", "clock": 0.3}}]}
+    assert schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+    assert schedule_of({}) is None
+    with pytest.raises(ValueError, match="env_wrapper"):
+        schedule_of({"env_wrapper": ["gymnasium.wrappers.TimeLimit"]})
+    with pytest.raises(ValueError, match="env_wrapper"):
+        schedule_of({"env_wrapper": [{WRAPPER: {"reference": "lqr_fast"}}]})
+    with pytest.raises(ValueError, match="combined"):
+        schedule_of(
+            {
+                **hp,
+                "vec_env_wrapper": [{"agents.residual.ResidualVecEnv": {"reference": "lqr", "scale": 0.1}}],
+            }
+        )
+    with pytest.raises(ValueError, match="CraneWindMixture"):
+        schedule_of({**hp, "env_id": "CraneWind-v0"})
+
+
+def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -> None:
+    """A short run of the shipped file: run.json records the schedule and the control steps (the
+    env-steps behind the decisions), and the loaded agent is the LQR on the rate its policy picks."""
+    from agents.training import main
+
+    out = tmp_path / "run"
+    code = main(
+        [
+            "--algo", "ppo", "--config", "ppo_schedule.yml", "--timesteps", "16", "--n-envs", "2",
+            "--out", str(out), "--eval-freq", "1000", "--eval-episodes", "1", "--checkpoint-freq", "1000",
+            "--override", '{"n_steps": 8, "batch_size": 8}', "--no-progress",
+        ]
+    )  # fmt: skip
+    assert code == 0
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["schedule"] == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+    assert meta["final_timesteps"] == 16
+    assert meta["control_steps"] >= 16 * 100  # every decision ran an episode of hundreds of steps
+    agent = agents.load_agent(out)
+    assert isinstance(agent, ScheduledAgent) and "clock schedule of lqr_fast" in agent.name
+    env = gym.make("CraneWind-v0")
+    record = run_episode(env, agent, 1500, track="paper", agent_name="s")
+    rate = agent.reference.clock_rate  # type: ignore[attr-defined]
+    assert 0.8 - 1e-12 <= rate <= 1.4 + 1e-12
+    twin = run_episode(env, LQRAgent(clock_rate=rate), 1500, track="paper", agent_name="lqr")
+    assert np.array_equal(record.com, twin.com)
