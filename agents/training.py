@@ -70,6 +70,7 @@ SCRIPT_KEYS = (
     "eval_env_kwargs",
     "residual",
     "vec_env_wrapper",
+    "env_wrapper",
     "env_id",
 )
 #: Seed offset of the evaluation environments, so they never draw the training episodes' wind.
@@ -255,6 +256,32 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     return residual
 
 
+def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
+    """The clock schedule of a YAML block, ``{reference, clock[, period]}`` (agent name, authority (-),
+    control steps per decision) or None: rl-zoo3's ``env_wrapper`` naming
+    :class:`agents.clock_schedule.ClockScheduleEnv` with its keyword arguments. A block cannot have both
+    a schedule and a residual."""
+    from .clock_schedule import SCHEDULE_WRAPPER
+
+    wrappers = hp.get("env_wrapper")
+    wrappers = wrappers if isinstance(wrappers, list) else [wrappers] if wrappers else []
+    found = [w for w in wrappers if isinstance(w, dict) and SCHEDULE_WRAPPER in w]
+    if len(found) != len(wrappers):
+        raise ValueError(f"env_wrapper: only {SCHEDULE_WRAPPER} with its arguments is known, got {wrappers}")
+    if not found:
+        return None
+    schedule = dict(found[0][SCHEDULE_WRAPPER] or {})
+    if not {"reference", "clock"} <= set(schedule) <= {"reference", "clock", "period"}:
+        raise ValueError(
+            f"env_wrapper: expected the keys reference, clock and optionally period, got {schedule!r}"
+        )
+    if residual_of(hp):
+        raise ValueError("env_wrapper: a clock schedule and a residual (vec_env_wrapper) cannot be combined")
+    if hp.get("env_id", "CraneWindMixture-v0") != "CraneWindMixture-v0":
+        raise ValueError(f"env_wrapper: a clock schedule trains on CraneWindMixture-v0, not {hp['env_id']!r}")
+    return {"period": 0, **schedule}
+
+
 def check_hyperparams(
     hp: dict[str, Any], algo_cls: type, override: dict[str, Any] | None, config: Path
 ) -> None:
@@ -315,12 +342,15 @@ def make_vec_env(
     env_kwargs: dict[str, Any],
     residual: dict[str, Any] | None,
     env_id: str = ENV_ID,
+    schedule: dict[str, Any] | None = None,
 ) -> Any:
     """``n_envs`` environments of ``env_id`` as an SB3 VecEnv, with episode statistics: a track's id is
     the native batch (one numba call a step) with the track's options under ``env_kwargs``; the mixture
     (``CraneWindMixture-v0``) is one Python env per sub-environment. With ``residual`` ({reference: agent
-    name, scale: weight (-)}) the policy's actions correct a reference agent's. Sub-environment ``i`` is
-    seeded ``seed + i``."""
+    name, scale: weight (-)}) the policy's actions correct a reference agent's; with ``schedule``
+    ({reference, clock, period}, mixture only) each sub-environment is a
+    :class:`~agents.clock_schedule.ClockScheduleEnv` whose steps are the policy's decisions.
+    Sub-environment ``i`` is seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
 
     from crane_env.envs.sb3 import CraneWindSB3VecEnv
@@ -330,9 +360,17 @@ def make_vec_env(
     if env_id == "CraneWindMixture-v0":
         from crane_env.envs.mixture import TrackMixtureEnv
 
-        envs = [TrackMixtureEnv(**env_kwargs) for _ in range(n_envs)]  # errors here, not in a thunk
+        envs: list[Any] = [
+            TrackMixtureEnv(**env_kwargs) for _ in range(n_envs)
+        ]  # errors here, not in a thunk
+        if schedule:
+            from .clock_schedule import ClockScheduleEnv
+
+            envs = [ClockScheduleEnv(e, **schedule) for e in envs]
         venv = DummyVecEnv([lambda e=e: e for e in envs])  # type: ignore[misc]
     else:
+        if schedule:
+            raise ValueError(f"env_wrapper: a clock schedule trains on CraneWindMixture-v0, not {env_id!r}")
         venv = CraneWindSB3VecEnv(num_envs=n_envs, **{**track(env_id).kwargs, **env_kwargs})
     venv.seed(seed)
     if residual:
@@ -479,10 +517,11 @@ def _previous_evaluations(path: Path) -> dict[str, Any] | None:
     return history
 
 
-def _earlier_wall_time(path: Path) -> float:
-    """The ``wall_time_s`` (s) an earlier invocation wrote to ``run.json``, 0 if none is readable."""
+def _earlier_wall_time(path: Path, key: str = "wall_time_s") -> float:
+    """The ``wall_time_s`` (s) an earlier invocation wrote to ``run.json`` (or another count, ``key``), 0
+    if none is readable."""
     try:
-        value = json.loads(path.read_text()).get("wall_time_s", 0.0)
+        value = json.loads(path.read_text()).get(key, 0.0)
     except (OSError, ValueError, AttributeError):
         return 0.0
     return float(value) if isinstance(value, (int, float)) else 0.0
@@ -539,6 +578,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # a deep copy: SB3's SAC adds keys to policy_kwargs in place, which run.json must not record
         algo_kwargs = resolve_schedules(copy.deepcopy({k: v for k, v in hp.items() if k not in SCRIPT_KEYS}))
         residual = residual_of(hp)
+        schedule = schedule_of(hp)
         _check_out(out)
     except ValueError as err:
         parser.error(str(err))
@@ -554,9 +594,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     eval_seed = SELECTION_SEEDS.start
     try:
         env_kwargs = dict(hp.get("env_kwargs") or {})
-        train_env = make_vec_env(n_envs, train_seed, env_kwargs, residual, env_id)
+        train_env = make_vec_env(n_envs, train_seed, env_kwargs, residual, env_id, schedule)
         eval_kwargs = dict(hp["eval_env_kwargs"]) if hp.get("eval_env_kwargs") is not None else env_kwargs
-        eval_env = make_vec_env(min(args.eval_episodes, 8), eval_seed, eval_kwargs, residual, env_id)
+        eval_env = make_vec_env(
+            min(args.eval_episodes, 8), eval_seed, eval_kwargs, residual, env_id, schedule
+        )
     except (TypeError, ValueError) as err:  # an unknown or invalid environment option, a bad reference
         parser.error(f"{config_path} (env_kwargs, eval_env_kwargs or residual): {err}")
     norm = hp.get("normalize") or {}
@@ -693,6 +735,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "config": portable_config(config_path),
         "hyperparams": hp,
         "residual": residual,
+        "schedule": schedule,
         # the observation the policy was trained on, by name: a later observation feeds it these entries
         "observation_names": list(train_env.get_attr("observation_names")[0]),
         "training_seeds": [train_seed, train_seed + n_envs - 1],
@@ -702,6 +745,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     # the run's wall time counts the earlier invocations' too (read before run.json is rewritten)
     earlier_wall = _earlier_wall_time(out / "run.json") if resumed is not None else 0.0
+    earlier_steps = int(_earlier_wall_time(out / "run.json", "control_steps")) if resumed is not None else 0
     _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
 
     # --- learn: Ctrl-C saves a checkpoint that --resume picks up ------------------------------------
@@ -719,6 +763,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         save_checkpoint(model, ckpt_dir)
         # the wall time so far, so that a --resume adds it to its own
         meta.update(wall_time_s=time.time() - start + earlier_wall, interrupted_at=model.num_timesteps)
+        if schedule:
+            meta["control_steps"] = earlier_steps + int(sum(train_env.get_attr("control_steps_total")))
         _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
         print(
             f"\ntrain.py: interrupted at {model.num_timesteps} steps; checkpoint saved, continue with --resume"
@@ -733,6 +779,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         atomic_save(out / "vecnormalize.pkl", _pickle_to(train_env))
     meta.pop("interrupted_at", None)
     meta.update(wall_time_s=wall, final_timesteps=model.num_timesteps)
+    if schedule:  # a step was a decision: the control steps are the env-steps
+        meta["control_steps"] = earlier_steps + int(sum(train_env.get_attr("control_steps_total")))
     _write_text(out / "run.json", json.dumps(meta, indent=2, default=str))
     print(f"train.py: {model.num_timesteps} steps in {wall:.0f} s; saved to {out}")
 

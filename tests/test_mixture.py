@@ -28,6 +28,8 @@ GENERALIST_CONFIGS = (
     "sac_clock_generalist.yml",
     "ppo_clock_generalist_lr3.yml",
     "ppo_clock_generalist_sde.yml",
+    "ppo_schedule.yml",
+    "sac_schedule.yml",
 )
 
 
@@ -105,6 +107,14 @@ def test_every_track_is_reached_and_each_keeps_its_options() -> None:
     assert env.observation_space == gym.make("CraneWind-v0").observation_space
 
 
+def test_options_and_episode_are_those_of_the_episodes_track() -> None:
+    env = TrackMixtureEnv(tracks=("paper", "storm"))
+    for i in range(6):
+        _, info = env.reset(seed=None if i else 11)
+        sub = env.envs[env.track_names.index(info["track"])]
+        assert env.options is sub.options and env.episode is sub.episode
+
+
 def test_overrides_apply_to_every_track() -> None:
     env = TrackMixtureEnv(reward_weights={"sway": 7.0})
     assert all(dict(e.options.reward_weights)["sway"] == 7.0 for e in env.envs)
@@ -151,7 +161,10 @@ def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
     assert hp["env_id"] == "CraneWindMixture-v0"
     training.check_hyperparams(hp, SAC if name.startswith("sac") else PPO, None, path)
     residual = training.residual_of(hp)
-    if "plain" in name:
+    if "schedule" in name:  # the clock schedules: the LQR's clock alone, no residual
+        assert residual is None
+        assert training.schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+    elif "plain" in name:
         assert residual is None
     elif "clock" in name:  # the clocked residuals: on the LQR, which has a clock
         assert residual == {"reference": "lqr", "scale": 0.1, "clock": 0.5}
@@ -198,15 +211,25 @@ _ZooLoader.add_constructor(
 )
 
 
-@pytest.mark.parametrize("name", ["ppo_generalist.yml", "ppo_clock_generalist.yml"])
+#: file -> (steps of the short run, the policy's action shape): a schedule's step is a whole episode
+ZOO_RUNS = {
+    "ppo_generalist.yml": (512, (4,)),
+    "ppo_clock_generalist.yml": (512, (5,)),  # the clocked residual's fifth entry, the reference's clock
+    "ppo_schedule.yml": (16, (1,)),  # the clock schedule: the clock alone
+}
+
+
+@pytest.mark.parametrize("name", list(ZOO_RUNS))
 def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: Path, name: str) -> None:
     """A new user's command: rl-zoo3 with ``--conf-file`` reproduces the shipped configuration (here
-    with fewer envs and steps), residual wrapper (the clocked one too) and normalisation included."""
+    with fewer envs and steps), residual wrapper (the clocked one too), the clock schedule's env
+    wrapper and normalisation included."""
+    steps, action_shape = ZOO_RUNS[name]
     conf = ROOT / "agents/hyperparams" / name
     res = subprocess.run(
         [
             sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CraneWindMixture-v0",
-            "--gym-packages", "crane_env", "--conf-file", str(conf), "-n", "512", "--seed", "3",
+            "--gym-packages", "crane_env", "--conf-file", str(conf), "-n", str(steps), "--seed", "3",
             "--hyperparams", "n_envs:2", "--eval-freq", "-1", "--vec-env", "dummy", "-f", str(tmp_path),
         ],
         check=False, cwd=tmp_path, capture_output=True, text=True, timeout=600,
@@ -220,8 +243,7 @@ def test_rl_zoo3_trains_with_the_shipped_file_and_its_hyperparameters(tmp_path: 
     from stable_baselines3 import PPO
 
     model = PPO.load(run / "CraneWindMixture-v0.zip", device="cpu")
-    assert model.num_timesteps == 512
+    assert model.num_timesteps == steps
     assert model.n_epochs == ours["n_epochs"] and model.gamma == ours["gamma"]
-    # the clocked residual's policy has the fifth action entry, the reference's clock
-    assert model.action_space.shape == ((5,) if "clock" in name else (4,))
+    assert model.action_space.shape == action_shape
     assert (run / "CraneWindMixture-v0" / "vecnormalize.pkl").exists()
