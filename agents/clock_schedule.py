@@ -33,7 +33,14 @@ from crane_env.metrics import TOLERANCE
 
 from .base import Agent, check_action
 
-__all__ = ["SCHEDULE_WRAPPER", "ClockScheduleEnv", "ScheduledAgent", "check_schedule", "schedule_rate"]
+__all__ = [
+    "SCHEDULE_WRAPPER",
+    "ClockScheduleEnv",
+    "ScheduledAgent",
+    "check_schedule",
+    "schedule_rate",
+    "schedule_reward",
+]
 
 #: rl-zoo3's ``env_wrapper`` entry for the schedule (``agents.training.schedule_of``).
 SCHEDULE_WRAPPER = "agents.clock_schedule.ClockScheduleEnv"
@@ -46,6 +53,17 @@ def schedule_rate(action: np.ndarray, base: float, clock: float) -> float:
     if a.size != 1 or not np.isfinite(a[0]):
         raise ValueError(f"action: expected one finite number (the clock), got {a.tolist()}")
     return base + clock * float(np.clip(a[0], -1.0, 1.0))
+
+
+def schedule_reward(info: dict[str, Any], options: Any) -> float:
+    """The schedule's reward for one control step (s, ≤ 0), from the step's ``info``: −dt while C is
+    farther than :data:`~crane_env.metrics.TOLERANCE` from the target; on a failure also minus the rest
+    of the scheduled episode (``options``: the env's, for dt and ``max_episode_steps``)."""
+    dt = float(options.crane_params.control_period)
+    reward = -dt if float(info["position_error"]) > TOLERANCE else 0.0
+    if info["failure"] is not None:
+        reward -= max(0.0, options.max_episode_steps * dt - float(info["time"]))
+    return reward
 
 
 def check_schedule(reference: Any, clock: float, period: int) -> tuple[float, float, int]:
@@ -118,18 +136,14 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
             raise RuntimeError("ClockScheduleEnv: reset() before step()")
         self.reference.clock_rate = schedule_rate(action, self.base_rate, self.clock)  # type: ignore[attr-defined]
         options = self.env.unwrapped.options  # type: ignore[attr-defined]
-        dt = float(options.crane_params.control_period)
-        outside, steps = 0, 0
+        reward, steps = 0.0, 0
         obs, info = self._obs, self._info
         terminated = truncated = False
         while not (terminated or truncated) and (self.period == 0 or steps < self.period):
             obs, _, terminated, truncated, info = self.env.step(self.reference.act(obs, info))
             steps += 1
-            outside += int(float(info["position_error"]) > TOLERANCE)
+            reward += schedule_reward(info, options)
         self.control_steps_total += steps
-        reward = -dt * outside
-        if info["failure"] is not None:  # the rest of the scheduled episode counts as outside
-            reward -= max(0.0, options.max_episode_steps * dt - float(info["time"]))
         self._obs, self._info = obs, info
         return obs, reward, terminated, truncated, {**info, "control_steps": steps}
 

@@ -25,7 +25,8 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     """The episode returns of ``agent_name`` (:func:`agents.load_agent`) on the evaluation episodes of
     ``run``: its evaluation environment (``run.json``: env id and options), one episode per seed from
     the first evaluation seed on, as train.py's evaluation runs them when there are at most 8 (one
-    sub-environment each, seeded ``seed + i``)."""
+    sub-environment each, seeded ``seed + i``). For a clock schedule's run the return is the schedule's
+    (:func:`agents.clock_schedule.schedule_reward`, summed over the episode), not the env's."""
     import gymnasium as gym
 
     import crane_env  # noqa: F401  (registers the ids)
@@ -39,6 +40,9 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
         raise ValueError(f"{run}: {last - first + 1} evaluation episodes; a reference needs at most 8")
     kwargs = hp.get("eval_env_kwargs") if hp.get("eval_env_kwargs") is not None else hp.get("env_kwargs")
     agent = load_agent(agent_name)
+    scheduled = bool(meta.get("schedule"))
+    if scheduled:
+        from .clock_schedule import schedule_reward
     returns = []
     for seed in range(first, last + 1):
         env = gym.make(hp.get("env_id", "CraneWind-v0"), **dict(kwargs or {}))
@@ -47,7 +51,7 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
         total, done = 0.0, False
         while not done:
             obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
-            total += float(reward)
+            total += schedule_reward(info, env.unwrapped.options) if scheduled else float(reward)  # type: ignore[attr-defined]
             done = terminated or truncated
         returns.append(total)
     return np.array(returns)
@@ -70,13 +74,17 @@ def plot_learning_curves(
 
     fig = Figure(figsize=(8, 4.5), dpi=100)
     ax = fig.add_subplot()
+    scheduled = False
     for run in runs:
         data = np.load(run / "evaluations.npz")
         steps, returns = data["timesteps"], data["results"]
         meta = json.loads((run / "run.json").read_text()) if (run / "run.json").exists() else {}
         label = f"{run.name}: {meta.get('algo', '?').upper()}"
-        residual = meta.get("residual")
-        if residual:
+        residual, schedule = meta.get("residual"), meta.get("schedule")
+        if schedule:
+            label += f", clock schedule of {schedule['reference']} ±{schedule['clock']:g}"
+            scheduled = True
+        elif residual:
             label += f", residual on {residual['reference']}"
             if residual.get("clock"):
                 label += f", clock ±{residual['clock']:g}"
@@ -91,7 +99,11 @@ def plot_learning_curves(
         )
     if ylim is not None:
         ax.set_ylim(*ylim)
-    ax.set_xlabel("environment steps")
+    ax.set_xlabel(
+        "training steps (a clock schedule's: decisions, one per episode)"
+        if scheduled
+        else "environment steps"
+    )
     ax.set_ylabel("episode return (mean ± std over evaluation episodes)")
     ax.set_title(title)
     ax.grid(alpha=0.3)

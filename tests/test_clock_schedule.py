@@ -186,3 +186,11 @@ def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -
     assert 0.8 - 1e-12 <= rate <= 1.4 + 1e-12
     twin = run_episode(env, LQRAgent(clock_rate=rate), 1500, track="paper", agent_name="lqr")
     assert np.array_equal(record.com, twin.com)
+    # the learning curve's reference line: lqr_fast's schedule return on the run's evaluation episode,
+    # which is the wrapper's reward for the action 0 (the base rate) on that episode
+    from agents.learning_curve import reference_returns
+
+    (ref,) = reference_returns(out, "lqr_fast")
+    wrapper = ClockScheduleEnv(TrackMixtureEnv(), "lqr_fast", 0.3)
+    wrapper.reset(seed=meta["selection_seeds"][0])
+    assert ref == pytest.approx(wrapper.step(np.zeros(1, dtype=np.float32))[1], abs=1e-9)
