@@ -3,7 +3,8 @@ noisy-track filter tracks the load.
 
 Each variant is the shipped ``lqr`` with one setting changed (:class:`agents.lqr.LQRAgent`'s
 arguments), run on every chosen track with the same seeds. Beside the strict metrics (MODEL.md §8) it
-reports, from the true state in ``info`` (read by this script, never by the controller):
+reports the mean episode return (the env's reward) and, from the true state in ``info`` (read by this
+script, never by the controller):
 
 * on the noisy track, the filter's error: the RMS over the last 30 s of the estimated C offset from
   the tip, ``s = a + e`` (rope plus the box rocking on its attachment), against the truth;
@@ -42,6 +43,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # clocked residual policy (agents/hyperparams/ppo_clock_generalist.yml)
     "clock_1.1": {"clock_rate": 1.1},
     "clock_1.2": {"clock_rate": 1.2},
+    "clock_1.3": {"clock_rate": 1.3},
+    "clock_1.4": {"clock_rate": 1.4},
 }
 
 
@@ -92,6 +95,7 @@ def _episode(job: tuple[str, str, int]) -> dict[str, Any]:
         "residual": m.residual_amplitude,
         "filter_error": error,
         "tilt": tilt,
+        "return": record.episode_return,
     }
     return out
 
@@ -117,9 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"LQR variants, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
     print(
         "| track | variant | success | median t_s − T* | median final error | median residual oscillation "
-        "| filter error on s, won / lost | tilt in the last 10 s, won / lost |"
+        "| filter error on s, won / lost | tilt in the last 10 s, won / lost | mean env return |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
     def med(rs: list[dict[str, Any]], key: str, unit: str, fmt: str = ".3f") -> str:
         values = [r[key] for r in rs if np.isfinite(r[key])]
@@ -134,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {t.name} | {variant} | {len(won)}/{len(mine)} | {med(won, 'settle_excess', ' s', '.1f')} "
                 f"| {med(mine, 'final_error', ' m')} | {med(mine, 'residual', ' m')} "
                 f"| {med(won, 'filter_error', ' m')} / {med(lost, 'filter_error', ' m')} "
-                f"| {med(won, 'tilt', '°', '.1f')} / {med(lost, 'tilt', '°', '.1f')} |"
+                f"| {med(won, 'tilt', '°', '.1f')} / {med(lost, 'tilt', '°', '.1f')} "
+                f"| {statistics.mean(r['return'] for r in mine):.0f} |"
             )
     return 0
 

@@ -193,8 +193,8 @@ def test_all_four_tracks_are_known() -> None:
 
 def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
     """benchmarks/lqr_variants.py runs on selection seeds and reports, per track and variant, the
-    strict metrics, the noisy-track filter's error (a number there, none on a true-state track) and
-    the box's tilt; evaluation seeds are refused."""
+    strict metrics, the noisy-track filter's error (a number there, none on a true-state track), the
+    box's tilt and the mean env return; evaluation seeds are refused."""
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "lqr_variants.py"
     args = [sys.executable, str(script), "--episodes", "1", "--seed", "1001", "--workers", "1"]
     res = subprocess.run(
@@ -209,5 +209,6 @@ def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
     assert re.search(r"\d\.\d{3} m", rows["noisy"].split(" | ")[6])  # the filter's error, won or lost
     assert rows["pick_and_place"].split(" | ")[6] == "– / –"  # no filter on the true state
     assert "°" in rows["noisy"].split(" | ")[7]
+    assert re.fullmatch(r"-\d+ \|", rows["noisy"].split(" | ")[8])  # the mean env return
     refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
