@@ -269,9 +269,27 @@ def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> Non
 
     import unittest.mock
 
-    with unittest.mock.patch.object(Figure, "savefig", grab):
+    scheduled = tmp_path / "scheduled"
+    scheduled.mkdir()
+    np.savez(scheduled / "evaluations.npz", timesteps=np.array([1, 2]), results=np.zeros((2, 2)))
+    (scheduled / "run.json").write_text(
+        json.dumps({"algo": "sac", "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0}})
+    )
+    xlabels: list[str] = []
+
+    def grab_x(fig: Figure, *args: object, **kwargs: object) -> None:
+        xlabels.append(fig.axes[0].get_xlabel())
+        grab(fig, *args, **kwargs)
+
+    with unittest.mock.patch.object(Figure, "savefig", grab_x):
         learning_curve.plot_learning_curves([run], tmp_path / "x.png", references={"lqr": np.array([-2.0])})
-    assert labels == ["clocked: PPO, residual on lqr, clock ±0.5", "lqr alone (mean -2)"]
+        learning_curve.plot_learning_curves([scheduled], tmp_path / "y.png")
+    assert labels == [
+        "clocked: PPO, residual on lqr, clock ±0.5",
+        "lqr alone (mean -2)",
+        "scheduled: SAC, clock schedule of lqr_fast ±0.3",
+    ]
+    assert xlabels[0] == "environment steps" and "one per episode" in xlabels[1]
 
 
 def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
