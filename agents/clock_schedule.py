@@ -7,11 +7,12 @@ observation (``period`` 0), or every ``period`` control steps, and the rate hold
 
 Why this design (issue #12): the per-step clocked residual (:mod:`agents.residual`) learned nothing
 the constant ``lqr_fast`` does not do, and the env's reward does not rank the rates as the strict
-metrics do: on training seeds the return keeps rising up to a rate of 1.3–1.4 while the median settle
-excess is best at 1.1–1.3 and varies from track to track. So the schedule is trained on the quantity
-the benchmark measures instead: its reward is minus the time C spends outside the settle radius
-(:data:`crane_env.metrics.TOLERANCE`, s), and a failure costs the rest of the scheduled episode. Summed
-over an episode that is the settle time t_s when C enters the radius once and stays.
+metrics do (``benchmarks/lqr_variants.py`` prints both: the mean return keeps rising with the rate
+where the median settle excess does not). A first trial rewarded by the time C spent outside the
+settle radius was dropped (not kept): that counts an arrival that overshoots and comes back nearly
+as good as one that stays. So the schedule is trained on
+the benchmark's own quantity: the reward of an episode is minus its settle time t_s (s,
+:func:`schedule_reward`, from :func:`crane_env.metrics.episode_metrics`), given at the episode's end.
 
 The reward is computed from ``info`` (the true state), as any reward is; the policy and the reference
 act on the observation alone.
@@ -29,9 +30,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from crane_env.metrics import TOLERANCE
+from crane_env.metrics import EpisodeMetrics
 
 from .base import Agent, check_action
+from .benchmark.runner import EpisodeSamples
 
 __all__ = [
     "SCHEDULE_WRAPPER",
@@ -55,15 +57,11 @@ def schedule_rate(action: np.ndarray, base: float, clock: float) -> float:
     return base + clock * float(np.clip(a[0], -1.0, 1.0))
 
 
-def schedule_reward(info: dict[str, Any], options: Any) -> float:
-    """The schedule's reward for one control step (s, ≤ 0), from the step's ``info``: −dt while C is
-    farther than :data:`~crane_env.metrics.TOLERANCE` from the target; on a failure also minus the rest
-    of the scheduled episode (``options``: the env's, for dt and ``max_episode_steps``)."""
-    dt = float(options.crane_params.control_period)
-    reward = -dt if float(info["position_error"]) > TOLERANCE else 0.0
-    if info["failure"] is not None:
-        reward -= max(0.0, options.max_episode_steps * dt - float(info["time"]))
-    return reward
+def schedule_reward(metrics: EpisodeMetrics) -> float:
+    """The schedule's reward for a whole episode (s, < 0), from its strict metrics: minus the settle
+    time t_s if it settled, else minus the scheduled end T_end (at least :data:`~crane_env.metrics.HOLD`
+    worse than any settled episode, whose t_s ≤ T_end − hold)."""
+    return -float(metrics.settle_time) if metrics.settled else -float(metrics.episode_end)
 
 
 def check_schedule(reference: Any, clock: float, period: int) -> tuple[float, float, int]:
@@ -96,11 +94,11 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     reference drives ``period`` control steps (or to the episode's end).
 
     Observation: the wrapped environment's, at the decision. Action: one entry in [−1, 1], the clock
-    (module docstring). Reward (s, ≤ 0): minus the time C was farther than
-    :data:`~crane_env.metrics.TOLERANCE` from the target during the step's control steps (0.1 s
-    each); on a failure, minus also the rest of the scheduled episode. ``info`` is the last control
-    step's, plus ``control_steps`` (how many this step took). :attr:`control_steps_total` counts every
-    control step since construction (the env-steps of a training run).
+    (module docstring). Reward (s, < 0): 0, except at the step that ends the episode, where it is
+    :func:`schedule_reward` of the episode's strict metrics (minus t_s, or minus T_end if it did not
+    settle). ``info`` is the last control step's, plus ``control_steps`` (how many this step took).
+    :attr:`control_steps_total` counts every control step since construction (the env-steps of a
+    training run).
 
     Args:
         env: a CraneWind environment or ``CraneWindMixture-v0`` (anything with ``options`` and the
@@ -124,26 +122,30 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
         self.control_steps_total = 0
         self._obs: np.ndarray | None = None
         self._info: dict[str, Any] = {}
+        self._samples: EpisodeSamples | None = None
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
         self.reference.reset()
         self._obs, self._info = obs, info
+        self._samples = EpisodeSamples(info)
         return obs, info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._obs is None:
+        samples = self._samples
+        if self._obs is None or samples is None:
             raise RuntimeError("ClockScheduleEnv: reset() before step()")
         self.reference.clock_rate = schedule_rate(action, self.base_rate, self.clock)  # type: ignore[attr-defined]
-        options = self.env.unwrapped.options  # type: ignore[attr-defined]
         reward, steps = 0.0, 0
         obs, info = self._obs, self._info
         terminated = truncated = False
         while not (terminated or truncated) and (self.period == 0 or steps < self.period):
             obs, _, terminated, truncated, info = self.env.step(self.reference.act(obs, info))
             steps += 1
-            reward += schedule_reward(info, options)
+            samples.add(info)
         self.control_steps_total += steps
+        if terminated or truncated:  # the episode's reward, all at its end
+            reward = schedule_reward(samples.metrics(self.env.unwrapped.options))  # type: ignore[attr-defined]
         self._obs, self._info = obs, info
         return obs, reward, terminated, truncated, {**info, "control_steps": steps}
 

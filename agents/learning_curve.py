@@ -26,7 +26,7 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     ``run``: its evaluation environment (``run.json``: env id and options), one episode per seed from
     the first evaluation seed on, as train.py's evaluation runs them when there are at most 8 (one
     sub-environment each, seeded ``seed + i``). For a clock schedule's run the return is the schedule's
-    (:func:`agents.clock_schedule.schedule_reward`, summed over the episode), not the env's."""
+    (:func:`agents.clock_schedule.schedule_reward`: minus the settle time), not the env's."""
     import gymnasium as gym
 
     import crane_env  # noqa: F401  (registers the ids)
@@ -41,17 +41,22 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     kwargs = hp.get("eval_env_kwargs") if hp.get("eval_env_kwargs") is not None else hp.get("env_kwargs")
     agent = load_agent(agent_name)
     scheduled = bool(meta.get("schedule"))
-    if scheduled:
-        from .clock_schedule import schedule_reward
     returns = []
     for seed in range(first, last + 1):
         env = gym.make(hp.get("env_id", "CraneWind-v0"), **dict(kwargs or {}))
+        if scheduled:  # the schedule's return: from the episode's strict metrics
+            from .benchmark.runner import run_episode
+            from .clock_schedule import schedule_reward
+
+            record = run_episode(env, agent, seed, track="evaluation", agent_name=agent_name)
+            returns.append(schedule_reward(record.metrics))
+            continue
         obs, info = env.reset(seed=seed)
         agent.reset()
         total, done = 0.0, False
         while not done:
             obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
-            total += schedule_reward(info, env.unwrapped.options) if scheduled else float(reward)  # type: ignore[attr-defined]
+            total += float(reward)
             done = terminated or truncated
         returns.append(total)
     return np.array(returns)

@@ -18,7 +18,7 @@ from agents.clock_schedule import ClockScheduleEnv, ScheduledAgent, check_schedu
 from agents.lqr import LQRAgent
 from agents.training import schedule_of
 from crane_env.envs.mixture import TrackMixtureEnv
-from crane_env.metrics import TOLERANCE
+from crane_env.metrics import HOLD
 
 WRAPPER = "agents.clock_schedule.ClockScheduleEnv"
 
@@ -39,10 +39,10 @@ class _ObsPolicy:
         return np.array([np.tanh(3.0 * obs[0] + obs[1])], dtype=np.float32)
 
 
-def _outside_seconds(record: Any, dt: float) -> float:
-    """The time C was outside the settle radius after the reset, from a benchmark record's samples."""
-    distance = np.linalg.norm(record.com[1:] - record.target, axis=1)
-    return dt * int(np.sum(distance > TOLERANCE))
+def _minus_settle_time(record: Any) -> float:
+    """What the schedule's reward must be for a benchmark record: −t_s if it settled, else −T_end."""
+    m = record.metrics
+    return -m.settle_time if m.settled else -m.episode_end
 
 
 def test_the_rate_is_base_plus_clock_times_the_clipped_action() -> None:
@@ -75,9 +75,9 @@ def test_a_bad_schedule_is_refused_naming_the_field(
         ClockScheduleEnv(TrackMixtureEnv(), reference, clock, period)
 
 
-def test_one_decision_per_episode_is_the_lqr_at_that_rate_and_its_reward_the_time_outside() -> None:
+def test_one_decision_per_episode_is_the_lqr_at_that_rate_and_its_reward_minus_the_settle_time() -> None:
     """period 0: one step runs the whole episode. Its trajectory is bitwise that of ``LQRAgent`` at the
-    chosen rate, and its reward is minus the time outside the radius, counted from the samples."""
+    chosen rate, and its reward is minus the settle time the benchmark measures on that episode."""
     env = ClockScheduleEnv(TrackMixtureEnv(tracks=["pick_and_place"]), "lqr_fast", clock=0.3)
     assert env.action_space.shape == (1,) and env.base_rate == pytest.approx(1.1)
     env.reset(seed=4321)
@@ -89,47 +89,46 @@ def test_one_decision_per_episode_is_the_lqr_at_that_rate_and_its_reward_the_tim
     twin = TrackMixtureEnv(tracks=["pick_and_place"])
     record = run_episode(twin, LQRAgent(clock_rate=1.25), 4321, track="mix", agent_name="lqr")
     assert np.array_equal(record.com[-1], np.asarray(info["load_com"]))
-    dt = env.unwrapped.options.crane_params.control_period  # type: ignore[attr-defined]
-    assert reward == pytest.approx(-_outside_seconds(record, dt), abs=1e-9)
-    assert reward < 0  # C starts far from the target
+    assert record.metrics.settled  # an episode the LQR settles: the reward is −t_s, not the penalty
+    assert reward == -record.metrics.settle_time
 
 
 def test_a_decision_every_period_steps_matches_the_scheduled_agent() -> None:
-    """period 100: the wrapper's decisions and the evaluation agent's give the same trajectory, and the
-    rewards add up to the episode's time outside the radius."""
+    """period 100: the wrapper's decisions and the evaluation agent's give the same trajectory; the
+    reward is 0 until the step that ends the episode, which gets minus its settle time."""
     period, seed = 100, 77
     policy = _ObsPolicy()
     env = ClockScheduleEnv(TrackMixtureEnv(tracks=["storm"]), "lqr_fast", clock=0.3, period=period)
     obs, info = env.reset(seed=seed)
-    total, decisions, counts = 0.0, 0, []
+    rewards, counts = [], []
     done = False
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
-        total += reward
-        decisions += 1
+        rewards.append(reward)
         counts.append(info["control_steps"])
         done = terminated or truncated
+    decisions = len(rewards)
     assert counts[:-1] == [period] * (len(counts) - 1) and 0 < counts[-1] <= period
     agent = ScheduledAgent(agents.load_agent("lqr_fast"), _ObsPolicy(), 0.3, period, name="scheduled")
     twin = TrackMixtureEnv(tracks=["storm"])
     record = run_episode(twin, agent, seed, track="mix", agent_name="scheduled")
     assert agent.policy.calls == decisions  # type: ignore[attr-defined]
     assert np.array_equal(record.com[-1], np.asarray(info["load_com"]))
-    dt = env.unwrapped.options.crane_params.control_period  # type: ignore[attr-defined]
-    if record.metrics.failure is None:
-        assert total == pytest.approx(-_outside_seconds(record, dt), abs=1e-9)
+    assert rewards[:-1] == [0.0] * (decisions - 1) and rewards[-1] == _minus_settle_time(record)
 
 
-def test_a_failure_costs_the_rest_of_the_episode() -> None:
-    """A sway limit the move must break ends the episode early; the reward counts the rest as outside,
-    so it is minus the whole scheduled episode (C starts far from the target and never arrives)."""
+def test_a_failure_costs_the_whole_scheduled_episode() -> None:
+    """A sway limit the move must break ends the episode early; an episode that did not settle is
+    rewarded minus the scheduled end T_end, at least a hold worse than any that settled."""
     env = ClockScheduleEnv(TrackMixtureEnv(tracks=["paper"], max_sway=np.radians(0.5)), "lqr_fast", 0.3)
     env.reset(seed=5)
     _, reward, terminated, _, info = env.step(np.zeros(1, dtype=np.float32))
     assert terminated and info["failure"] is not None
     options = env.unwrapped.options  # type: ignore[attr-defined]
     assert info["control_steps"] < options.max_episode_steps
-    assert reward == pytest.approx(-options.max_episode_steps * options.crane_params.control_period, abs=1e-9)
+    t_end = options.max_episode_steps * options.crane_params.control_period
+    assert reward == pytest.approx(-t_end, abs=1e-9)
+    assert reward < -(t_end - HOLD)  # below the worst settled episode (t_s ≤ T_end − hold)
 
 
 def test_the_wrapper_refuses_a_step_before_reset_and_a_nan_clock() -> None:

@@ -22,7 +22,7 @@ from crane_env.metrics import EpisodeMetrics, episode_metrics
 from ..base import Agent
 from .tracks import Track
 
-__all__ = ["EpisodeRecord", "run", "run_episode"]
+__all__ = ["EpisodeRecord", "EpisodeSamples", "run", "run_episode"]
 
 
 @dataclass
@@ -78,6 +78,35 @@ class EpisodeRecord:
         }
 
 
+class EpisodeSamples:
+    """What the strict metrics need from one episode, collected from its infos: the reset's ``info``
+    first, then every step's (:meth:`add`); :meth:`metrics` are then the episode's (MODEL.md §8)."""
+
+    def __init__(self, info: Mapping[str, Any]) -> None:
+        self.times, self.coms, self.sways = [info["time"]], [info["load_com"]], [info["sway_angle"]]
+        self.target = np.asarray(info["target"], dtype=float).copy()
+        self.bound = float(info["time_bound"])
+        self.failure: str | None = info["failure"]
+
+    def add(self, info: Mapping[str, Any]) -> None:
+        """One step's info."""
+        self.times.append(info["time"])
+        self.coms.append(info["load_com"])
+        self.sways.append(info["sway_angle"])
+        self.failure = self.failure or info["failure"]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(time (s, (N,)), C (m, (N, 3)), sway (rad, (N,)), target (m, (3,))) so far."""
+        return np.asarray(self.times), np.asarray(self.coms), np.asarray(self.sways), self.target
+
+    def metrics(self, options: Any) -> EpisodeMetrics:
+        """The strict metrics of the episode, which has ended; ``options``: the env's (its
+        ``max_episode_steps`` and control period give a failed episode's scheduled end T_end)."""
+        t, com, sway, target = self.arrays()
+        end = options.max_episode_steps * options.crane_params.control_period if self.failure else None
+        return episode_metrics(t, com, sway, target, self.failure, self.bound, episode_end=end)
+
+
 def run_episode(env: Any, agent: Agent, seed: int, *, track: str, agent_name: str) -> EpisodeRecord:
     """Run ``agent`` for one episode of ``env`` from ``env.reset(seed=seed)``, until it ends.
 
@@ -90,27 +119,17 @@ def run_episode(env: Any, agent: Agent, seed: int, *, track: str, agent_name: st
     obs, info = env.reset(seed=int(seed))
     agent.reset()
     ep = env.unwrapped.episode
-    times, coms, sways = [info["time"]], [info["load_com"]], [info["sway_angle"]]
-    target = np.asarray(info["target"], dtype=float).copy()
-    bound = float(info["time_bound"])
-    failure = info["failure"]
+    samples = EpisodeSamples(info)
     total, steps = 0.0, 0
-    limit = env.unwrapped.options.max_episode_steps
     while True:
         obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
         steps += 1
         total += float(reward)
-        times.append(info["time"])
-        coms.append(info["load_com"])
-        sways.append(info["sway_angle"])
-        failure = failure or info["failure"]
+        samples.add(info)
         if terminated or truncated:
             break
-    t, com, sway = np.asarray(times), np.asarray(coms), np.asarray(sways)
-    dt = env.unwrapped.options.crane_params.control_period
-    metrics = episode_metrics(
-        t, com, sway, target, failure, bound, episode_end=limit * dt if failure else None
-    )
+    metrics = samples.metrics(env.unwrapped.options)
+    t, com, sway, target = samples.arrays()
     return EpisodeRecord(
         track=track,
         agent=agent_name,

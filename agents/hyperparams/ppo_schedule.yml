@@ -1,8 +1,9 @@
 # PPO for every track at once (issue #12) as a *clock schedule* of the closed-loop LQR (lqr_fast): the
 # policy does no joint control; once per episode, from the first observation, it sets how fast the
 # LQR's reference plan runs, clock_rate = 1.1 + 0.3·a (agents/clock_schedule.py). Its reward is minus
-# the time C spends outside the 0.1 m settle radius (s), the quantity the strict benchmark measures,
-# not the env's reward (which ranks the rates differently). One step of this env is one whole episode.
+# the episode's settle time t_s (s; minus the episode's end if it does not settle), the quantity the
+# strict benchmark measures, not the env's reward (which ranks the rates differently). One step of
+# this env is one whole episode.
 # rl-zoo3 layout and keys only:
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/hyperparams/ppo_schedule.yml

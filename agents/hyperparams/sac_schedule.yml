@@ -1,7 +1,7 @@
 # SAC for every track at once (issue #12) as a *clock schedule* of the closed-loop LQR (lqr_fast), as
-# ppo_schedule.yml: once per episode the policy sets clock_rate = 1.1 + 0.3·a; reward minus the time
-# outside the 0.1 m settle radius (s). One step is one whole episode, so the critic learns the
-# episode's outcome for each rate directly, and gradient steps are cheap beside an episode.
+# ppo_schedule.yml: once per episode the policy sets clock_rate = 1.1 + 0.3·a; reward minus the
+# episode's settle time t_s (s). One step is one whole episode, so the critic learns the episode's
+# outcome for each rate directly, and gradient steps are cheap beside an episode.
 # rl-zoo3 layout and keys only:
 #   python -m rl_zoo3.train --algo sac --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/hyperparams/sac_schedule.yml
