@@ -4,6 +4,8 @@ training wrapper, its evaluation agent, and how train.py and ``load_agent`` carr
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -188,6 +190,27 @@ def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -
     # the learning curve's reference line: lqr_fast's schedule return on the run's evaluation episode,
     # which is the wrapper's reward for the action 0 (the base rate) on that episode
     from agents.learning_curve import reference_returns
+
+    # benchmarks/schedule_rates.py reads the schedule's first decisions per track, on selection seeds only
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "schedule_rates.py"
+    res = subprocess.run(
+        [sys.executable, str(script), str(out), "--episodes", "3", "--seed", "1500"],
+        check=False, capture_output=True, text=True,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    rows = [line.split(" | ") for line in res.stdout.splitlines() if line.startswith(f"| {out} |")]
+    assert [r[1] for r in rows] == ["paper", "pick_and_place", "noisy", "storm"]
+    paper = gym.make("CraneWind-v0")
+    agent.reset()
+    agent.act(*paper.reset(seed=1500))
+    first = agent.reference.clock_rate  # type: ignore[attr-defined]
+    low, high = (float(x) for x in rows[0][5].strip(" |").split("–"))
+    assert low - 5e-4 <= first <= high + 5e-4
+    for bad in (["lqr", "--episodes", "1"], [str(out), "--episodes", "1", "--seed", "3"]):
+        refused = subprocess.run(
+            [sys.executable, str(script), *bad], check=False, capture_output=True, text=True
+        )
+        assert refused.returncode == 2, refused.stderr
 
     (ref,) = reference_returns(out, "lqr_fast")
     wrapper = ClockScheduleEnv(TrackMixtureEnv(), "lqr_fast", 0.3)
