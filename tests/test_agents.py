@@ -86,13 +86,19 @@ def test_shipped_models_load_and_act(name: str) -> None:
     infos = _episode(agent, steps=100)
     assert len(infos) > 1
     meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
-    # the generalists (issue #12): trained on every track, residual on the LQR except the plain one;
-    # ppo is the clocked residual on lqr (since 2026-12-17), sac the residual on lqr_pendulum
+    # the generalists (issue #12): trained on every track; ppo and sac are clock schedules of lqr_fast
+    # (since 2026-12-17, session 8: the policy sets the LQR's clock once per episode), the plain one
+    # is the policy alone
+    from agents.clock_schedule import ScheduledAgent
+
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
-    reference = {"ppo": "lqr", "sac": "lqr_pendulum", "ppo_plain": None}[name]
-    assert (meta["residual"] or {}).get("reference") == reference
-    assert (meta["residual"] or {}).get("clock", 0.0) == (0.5 if name == "ppo" else 0.0)
-    assert getattr(agent, "clock", 0.0) == (0.5 if name == "ppo" else 0.0)  # load_agent built it so
+    assert not meta.get("residual")
+    if name == "ppo_plain":
+        assert not meta.get("schedule") and not isinstance(agent, ScheduledAgent)
+    else:
+        assert meta["schedule"] == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+        assert isinstance(agent, ScheduledAgent) and agent.clock == 0.3  # load_agent built it so
+        assert agent.reference.name == "lqr_fast"
     # the shipped YAML reproduces the shipped run's configuration (train.py --config, rl-zoo3 --conf-file)
     from agents import training
     from crane_env.envs.tracks import seed_range
