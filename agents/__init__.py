@@ -55,15 +55,16 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"lqr"``: closed-loop, gain-scheduled LQR anti-sway control with integral action, wind
       feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference, designed
       on the rope-and-box double pendulum (:mod:`agents.lqr`); ``"lqr_pendulum"``: the same designed
-      on the slow pendulum mode alone (the LQR before 2026-12-16, which ``sac`` was trained
-      on); ``"lqr_fast"``: ``lqr`` with its reference run 10 % fast (``clock_rate`` 1.1, chosen on
-      selection seeds: the baseline of the clocked residuals); ``"classical"``: the best classical
+      on the slow pendulum mode alone (the LQR before 2026-12-16); ``"lqr_fast"``: ``lqr`` with its
+      reference run 10 % fast (``clock_rate`` 1.1, chosen on selection seeds: the reference of the
+      clock schedules ``ppo`` and ``sac``); ``"classical"``: the best classical
       closed-loop controller, chosen on selection seeds (the LQR);
     * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
-      four tracks; ``ppo`` a clocked residual on ``lqr``, which also sets how fast the LQR's reference
-      runs, ``sac`` a residual on ``lqr_pendulum``); ``"ppo_plain"``: the same training without a
-      reference controller, shipped for comparison;
-    * a path: a run folder of ``train.py`` or a model zip in it.
+      four tracks): clock schedules of ``lqr_fast``, whose policy picks how fast the LQR's reference
+      runs, once per episode (:mod:`agents.clock_schedule`); ``"ppo_plain"``: the same training
+      without a reference controller, shipped for comparison;
+    * a path: a run folder of ``train.py`` or a model zip in it (a residual or scheduled run comes back
+      as reference + policy, :func:`with_reference`).
 
     Security: loading a trained model is loading code. Its zip and its VecNormalize ``.pkl`` are
     unpickled, and a pickle can run anything; load only files you trust (the shipped models, your own
