@@ -231,6 +231,12 @@ def load_hyperparams(path: Path) -> dict[str, Any]:
     return {**blocks[env_id], "env_id": env_id}
 
 
+def _wrapper_entries(hp: dict[str, Any], key: str) -> list[Any]:
+    """rl-zoo3's ``env_wrapper`` / ``vec_env_wrapper`` value as a list (it may be one entry or none)."""
+    value = hp.get(key)
+    return value if isinstance(value, list) else [value] if value else []
+
+
 def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     """The residual set-up of a YAML block, ``{reference, scale[, clock]}`` (agent name, weight (-), clock (-)) or None: this
     script's ``residual`` key, or rl-zoo3's ``vec_env_wrapper`` naming :class:`agents.residual.ResidualVecEnv`
@@ -238,8 +244,7 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     if hp.get("residual"):
         residual = dict(hp["residual"])
     else:
-        wrappers = hp.get("vec_env_wrapper")
-        wrappers = wrappers if isinstance(wrappers, list) else [wrappers] if wrappers else []
+        wrappers = _wrapper_entries(hp, "vec_env_wrapper")
         found = [w for w in wrappers if isinstance(w, dict) and RESIDUAL_WRAPPER in w]
         other = [w for w in wrappers if not (isinstance(w, dict) and RESIDUAL_WRAPPER in w)]
         if other:
@@ -263,8 +268,7 @@ def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     a schedule and a residual."""
     from .clock_schedule import SCHEDULE_WRAPPER
 
-    wrappers = hp.get("env_wrapper")
-    wrappers = wrappers if isinstance(wrappers, list) else [wrappers] if wrappers else []
+    wrappers = _wrapper_entries(hp, "env_wrapper")
     found = [w for w in wrappers if isinstance(w, dict) and SCHEDULE_WRAPPER in w]
     if len(found) != len(wrappers):
         raise ValueError(f"env_wrapper: only {SCHEDULE_WRAPPER} with its arguments is known, got {wrappers}")

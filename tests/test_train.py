@@ -254,12 +254,14 @@ def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> Non
 
     from agents import learning_curve
 
-    run = tmp_path / "clocked"
-    run.mkdir()
-    np.savez(run / "evaluations.npz", timesteps=np.array([1, 2]), results=np.zeros((2, 2)))
-    (run / "run.json").write_text(
-        json.dumps({"algo": "ppo", "residual": {"reference": "lqr", "scale": 0.1, "clock": 0.5}})
-    )
+    def fake_run(name: str, meta: dict) -> Path:
+        folder = tmp_path / name
+        folder.mkdir()
+        np.savez(folder / "evaluations.npz", timesteps=np.array([1, 2]), results=np.zeros((2, 2)))
+        (folder / "run.json").write_text(json.dumps(meta))
+        return folder
+
+    run = fake_run("clocked", {"algo": "ppo", "residual": {"reference": "lqr", "scale": 0.1, "clock": 0.5}})
     labels: list[str] = []
     real = Figure.savefig
 
@@ -269,11 +271,8 @@ def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> Non
 
     import unittest.mock
 
-    scheduled = tmp_path / "scheduled"
-    scheduled.mkdir()
-    np.savez(scheduled / "evaluations.npz", timesteps=np.array([1, 2]), results=np.zeros((2, 2)))
-    (scheduled / "run.json").write_text(
-        json.dumps({"algo": "sac", "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0}})
+    scheduled = fake_run(
+        "scheduled", {"algo": "sac", "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0}}
     )
     xlabels: list[str] = []
 
