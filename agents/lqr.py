@@ -36,9 +36,13 @@ followed at ``v_max/0.5 s``, one period late) corrected by the encoders, and C's
 and its rate per axis with a Kalman filter on the rope-and-box double pendulum
 (:func:`~agents.classical_model.observer_model`: the rope's offset, which the sensor reads one period
 late, the box rocking on its attachment, which it cannot see, and an unexplained force), and predicts
-to the period in which the command acts (a Smith predictor) before applying the LQR. The box is
-assumed to keep its start heading (body axes along the world's) for the rocking mode's inertia, on
-every track (the box does turn about the rope in wind; the heading is not estimated).
+to the period in which the command acts (a Smith predictor) before applying the LQR. The rocking
+mode's inertia per world axis depends on the box's heading, and light boxes turn about the rope in
+strong wind. On the noisy track, which does not observe the box's axes, the filter runs under two
+headings, the start heading and a quarter turn from it (the two axes' inertias swapped), and the
+estimate and the gains take the heading whose innovations are the likelier over the last few seconds
+(``heading_filter``, :attr:`LQRAgent.quarter_turn`). On the other tracks the start heading (body axes
+along the world's) is kept.
 Why the double pendulum: the rope angle's rate is dominated by the box's fast rocking, which moves
 C little; a simple-pendulum filter feeds it back as C's velocity and the loop excites that mode
 (``tests/test_classical.py::test_observer_tracks_c_on_the_noisy_track``: 0.025 m and 0.49 of C's
@@ -131,6 +135,13 @@ class LQRAgent:
         sensor_delay_steps, dead_time_steps: the rope sensor's latency and the drives' dead time
             the noisy-track filter assumes (control periods).
         per_axis: the box's rocking inertia per world axis (start heading) rather than one mean.
+        heading_filter: on the noisy track (which does not observe the box's axes), run the filter
+            under two headings of the box, its start heading and a quarter turn from it (the
+            rocking inertias of the world axes swapped), and use the likelier (:attr:`quarter_turn`);
+            False: the start heading throughout. Only with ``per_axis``.
+        heading_memory: the time constant (s) of the two headings' innovation log-likelihoods.
+        heading_margin: how much likelier (log-likelihood, -) the other heading must be to switch to
+            it (hysteresis).
         rocking: the bound (m/s) on the box's rocking rate ė in the double pendulum's LQR (Bryson's
             rule, the weight ``1/rocking²``), which acts on the full state (``a``, ``e`` and their
             rates: from ``body_z`` and ``omega`` where observed, from the filter on the noisy
@@ -160,6 +171,9 @@ class LQRAgent:
         sensor_delay_steps: int = 1,
         dead_time_steps: int = 1,
         per_axis: bool = True,
+        heading_filter: bool = True,
+        heading_memory: float = 3.3,
+        heading_margin: float = 2.0,
         rocking: float | None = 0.1,
         clock_rate: float = 1.0,
     ) -> None:
@@ -184,6 +198,12 @@ class LQRAgent:
         self.sensor_delay_steps = sensor_delay_steps
         self.dead_time_steps = dead_time_steps
         self.per_axis = per_axis
+        for name, value in (("heading_memory", heading_memory), ("heading_margin", heading_margin)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: expected a finite value > 0, got {value!r}")
+        self.heading_filter = heading_filter and per_axis
+        self.heading_memory = heading_memory
+        self.heading_margin = heading_margin
         qa, qe, qd = process_noise
         self._process_noise = np.diag([0.0, qa * qa, 0.0, qe * qe, qd * qd])
         self._vmax = np.asarray(self.crane.max_speeds, dtype=float)
@@ -207,9 +227,13 @@ class LQRAgent:
         self._qd = np.zeros(4)
         self._commands: list[np.ndarray] = []  # every command given (noisy track)
         self._observer_cache: dict[tuple[float, int, int], tuple[np.ndarray, np.ndarray]] = {}
-        # the observer (one column per axis): (a, ȧ, e, ė, d) one period ago, and its covariance
-        self._kf_x = np.zeros((5, 2))
-        self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 1, 1))
+        # the observer per heading hypothesis (start heading, a quarter turn), one column per axis:
+        # (a, ȧ, e, ė, d) one period ago, its covariance and the innovations' log-likelihood
+        self._kf_x = np.zeros((2, 5, 2))
+        self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 2, 1, 1))
+        self._kf_score = np.zeros(2)
+        self._turned = False  # the heading the estimate and the gains use
+        self._hypothesis = False  # the heading the observer's matrices are drawn for
         # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
         self._periods: list[_Period] = []
         self._estimate_now: np.ndarray | None = None
@@ -247,7 +271,21 @@ class LQRAgent:
         names = ("rope_offset", "rope_offset_rate", "box_offset", "box_offset_rate", "unexplained_force")
         return {name: x[i].copy() for i, name in enumerate(names)}
 
+    @property
+    def quarter_turn(self) -> bool | None:
+        """The noisy-track filter's heading hypothesis in use: True if the box is taken to be turned
+        a quarter turn (±90°, mod 180°) from its start heading, False if near it; None on the other
+        tracks and without ``heading_filter``."""
+        return self._turned if self._noisy and self.heading_filter else None
+
     # --- helpers -----------------------------------------------------------------------------
+    def _inertia_axis(self, axis: int, turned: bool) -> int | None:
+        """The body axis whose rocking inertia a swing along world ``axis`` meets (as a world axis in
+        the start heading: 0 → ``Jyy``, 1 → ``Jxx``): swapped a quarter turn on; None without ``per_axis``."""
+        if not self.per_axis:
+            return None
+        return 1 - axis if turned else axis
+
     def _tip(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
         a = np.zeros(3) if qdd is None else qdd
         c = self.crane
@@ -377,7 +415,7 @@ class LQRAgent:
             u = np.empty(2)
             for a in range(2):
                 gain7 = rocking_lqr_gain(
-                    rho, load, damping, dt, weights, self.rocking, g, a if self.per_axis else None
+                    rho, load, damping, dt, weights, self.rocking, g, self._inertia_axis(a, self._turned)
                 )
                 z = np.array(
                     [
@@ -461,7 +499,7 @@ class LQRAgent:
         self._mean_wind = self._wind.copy()
         self._plan = plan_reference(joints, target, self._load, crane, self.speed_margin, self.accel_margin)
         if self._noisy:
-            self._kf_x[0] = self._rope_offset(obs, float(joints[3]))
+            self._kf_x[:, 0] = self._rope_offset(obs, float(joints[3]))
 
     def _rope_offset(self, obs: np.ndarray, rho: float) -> np.ndarray:
         """The attachment P's horizontal offset from the tip (m) from the rope angles and length ρ."""
@@ -479,8 +517,10 @@ class LQRAgent:
         return out
 
     def _observer_matrices(self, rho: float, damping: float, axis: int) -> tuple[np.ndarray, np.ndarray]:
-        """(Φ, Γ) of the observer along ``axis``, cached on a 1 mm grid of ρ and 0.002/s of damping."""
-        key = (round(rho, 3), round(damping / 0.002), axis)
+        """(Φ, Γ) of the observer along world ``axis`` under the current heading hypothesis, cached on a
+        1 mm grid of ρ and 0.002/s of damping."""
+        inertia_axis = self._inertia_axis(axis, self._hypothesis)
+        key = (round(rho, 3), round(damping / 0.002), -1 if inertia_axis is None else inertia_axis)
         found = self._observer_cache.get(key)
         if found is None:
             found = discrete_observer_model(
@@ -489,7 +529,7 @@ class LQRAgent:
                 key[1] * 0.002,
                 self.crane.control_period,
                 self.crane.gravity,
-                axis if self.per_axis else None,
+                inertia_axis,
             )
             self._observer_cache[key] = found
         return found
@@ -532,19 +572,34 @@ class LQRAgent:
         def recorded(j: int) -> _Period:  # period j as recorded (at rest before the first)
             return self._periods[j] if 0 <= j < len(self._periods) else rest
 
-        # Kalman filter on the state at the reading's time t_(k − ls)
+        # Kalman filter on the state at the reading's time t_(k − ls), under each heading hypothesis
         old = recorded(k - ls - 1)
-        x = self._observer_step(self._kf_x, old)
         rho = recorded(k - ls).rope_length if ls > 0 else rest.rope_length
         y = self._rope_offset(obs, rho)
         r_meas = (rho * self.rope_sigma) ** 2 + 1e-6
-        for axis in range(2):
-            phi, _ = self._observer_matrices(old.rope_length, old.damping, axis)
-            p = phi @ self._kf_p[axis] @ phi.T + self._process_noise
-            gain = p[:, 0] / (p[0, 0] + r_meas)
-            x[:, axis] = x[:, axis] + gain * (y[axis] - x[0, axis])
-            self._kf_p[axis] = p - np.outer(gain, p[0, :])
-        self._kf_x = x
+        forget = math.exp(-dt / self.heading_memory)
+        turns = (False, True) if self.heading_filter and self._load.attach_height > 0 else (False,)
+        for h, turned in enumerate(turns):
+            self._hypothesis = turned
+            x = self._observer_step(self._kf_x[h], old)
+            log_likelihood = 0.0
+            for axis in range(2):
+                phi, _ = self._observer_matrices(old.rope_length, old.damping, axis)
+                p = phi @ self._kf_p[h, axis] @ phi.T + self._process_noise
+                s = p[0, 0] + r_meas
+                nu = y[axis] - x[0, axis]
+                log_likelihood -= 0.5 * (nu * nu / s + math.log(s))
+                gain = p[:, 0] / s
+                x[:, axis] = x[:, axis] + gain * nu
+                self._kf_p[h, axis] = p - np.outer(gain, p[0, :])
+            self._kf_x[h] = x
+            self._kf_score[h] = forget * self._kf_score[h] + log_likelihood
+        # switch heading only when the other one explains the readings clearly better
+        now, other = int(self._turned), 1 - int(self._turned)
+        if len(turns) == 2 and self._kf_score[other] > self._kf_score[now] + self.heading_margin:
+            self._turned = not self._turned
+        self._hypothesis = self._turned
+        x = self._kf_x[int(self._turned)].copy()
         # to now through the recorded periods, then ahead through the commands already given
         for j in range(k - ls, k):
             x = self._observer_step(x, recorded(j))

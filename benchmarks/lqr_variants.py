@@ -45,6 +45,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "clock_1.2": {"clock_rate": 1.2},
     "clock_1.3": {"clock_rate": 1.3},
     "clock_1.4": {"clock_rate": 1.4},
+    # the noisy track's filter kept on the box's start heading (the design until 2026-12-17, third session)
+    "start_heading": {"heading_filter": False},
+    "clock_1.1_start_heading": {"clock_rate": 1.1, "heading_filter": False},
 }
 
 

@@ -261,6 +261,7 @@ def test_the_lqr_refuses_a_bad_rocking_bound_and_reports_its_filter_only_on_the_
             obs, *_ = env.step(agent.act(obs, info))
         state = agent.observer_state
         assert (state is not None) == noisy
+        assert (agent.quarter_turn is not None) == noisy
         if state is not None:
             assert set(state) == {
                 "rope_offset",
@@ -334,3 +335,62 @@ def test_a_joint_on_its_bound_hands_the_radial_motion_to_the_other() -> None:
     agent._limits[1, 1] = 30.0  # with room to telescope, both share the motion
     both = command()
     assert both[1] > 0.5 and 0.0 < both[2] < out[2]
+
+
+# noisy-track episodes (selection seeds, as the other tests of the filter): in 1003 a 3.9 t box of
+# 2.8 × 1.5 × 1.7 m turns to and fro in 14.5 m/s of wind; in 1014 a 6.4 t box keeps its heading in 4.7 m/s
+def _heading_record(seed: int, **kwargs: object) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """(the filter's quarter_turn, whether the box is truly nearer a quarter turn, the commands) per
+    step of the LQR on one noisy episode."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401
+    from agents.lqr import LQRAgent
+
+    env = gym.make("CraneWindNoisy-v0")
+    agent = LQRAgent(clock_rate=1.1, **kwargs)  # type: ignore[arg-type]
+    obs, info = env.reset(seed=seed)
+    picks, truth, commands = [], [], []
+    done = False
+    while not done:
+        command = agent.act(obs, info)
+        commands.append(command)
+        obs, _, term, trunc, info = env.step(command)
+        done = term or trunc
+        picks.append(agent.quarter_turn)
+        yaw = float(info["bryant"][2]) % math.pi
+        truth.append(math.pi / 4 < yaw < 3 * math.pi / 4)
+    env.close()
+    return np.array(picks), np.array(truth), commands
+
+
+def test_the_heading_filter_follows_a_box_that_turns_in_the_wind() -> None:
+    """The noisy track does not observe the box's axes, yet the rocking inertia per world axis turns
+    with the box. The filter runs under the start heading and a quarter turn, and picks the heading
+    the rope's readings fit better: checked against the true yaw in info, on an episode in which a
+    light box turns to and fro (so neither constant guess would pass)."""
+    picks, truth, _ = _heading_record(1003)
+    assert picks.dtype == bool  # never None on the noisy track
+    assert 0.3 < truth.mean() < 0.7, truth.mean()
+    agreement = float(np.mean(picks == truth))
+    assert agreement > 0.8, agreement
+
+
+def test_without_a_turn_the_heading_filter_changes_nothing() -> None:
+    """On an episode in which the box keeps near its start heading the filter never switches, and the
+    commands are bitwise those of the start-heading design (``heading_filter=False``)."""
+    picks, truth, commands = _heading_record(1014)
+    assert not truth.any() and not picks.any()
+    off_picks, _, off_commands = _heading_record(1014, heading_filter=False)
+    assert all(p is None for p in off_picks)
+    assert len(commands) == len(off_commands)
+    assert all(np.array_equal(a, b) for a, b in zip(commands, off_commands, strict=True))
+
+
+@pytest.mark.parametrize("name", ["heading_memory", "heading_margin"])
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf")])
+def test_the_lqr_refuses_bad_heading_filter_settings(name: str, bad: float) -> None:
+    from agents.lqr import LQRAgent
+
+    with pytest.raises(ValueError, match=name):
+        LQRAgent(**{name: bad})  # type: ignore[arg-type]
