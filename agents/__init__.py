@@ -53,12 +53,12 @@ def load_agent(name_or_path: str | Path) -> Agent:
     * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a
       slow joint trim (the classical reference motion);
     * ``"lqr"``: closed-loop, gain-scheduled LQR anti-sway control with integral action, wind
-      feed-forward and (noisy track) a Kalman filter, on a ZV-shaped time-optimal reference, designed
-      on the rope-and-box double pendulum (:mod:`agents.lqr`); ``"lqr_pendulum"``: the same designed
-      on the slow pendulum mode alone (the LQR before 2026-12-16); ``"lqr_fast"``: ``lqr`` with its
-      reference run 10 % fast (``clock_rate`` 1.1, chosen on selection seeds: the reference of the
-      clock schedules ``ppo`` and ``sac``); ``"classical"``: the best classical
-      closed-loop controller, chosen on selection seeds (the LQR);
+      feed-forward and (noisy track) a Kalman filter under two headings of the box, on a ZV-shaped
+      time-optimal reference, designed on the rope-and-box double pendulum (:mod:`agents.lqr`);
+      ``"lqr_pendulum"``: the same designed on the slow pendulum mode alone (the LQR before
+      2026-12-16); ``"lqr_fast"``: ``lqr`` with its reference run 10 % fast (``clock_rate`` 1.1,
+      chosen on selection seeds: the reference of the clock schedules ``ppo`` and ``sac``);
+      ``"classical"``: the best classical closed-loop controller, chosen on selection seeds (the LQR);
     * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
       four tracks): clock schedules of ``lqr_fast``, whose policy picks how fast the LQR's reference
       runs, once per episode (:mod:`agents.clock_schedule`); ``"ppo_plain"``: the same training
