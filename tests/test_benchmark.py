@@ -212,3 +212,46 @@ def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
     assert re.fullmatch(r"-\d+ \|", rows["noisy"].split(" | ")[8])  # the mean env return
     refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
+
+
+def test_the_clock_oracle_takes_each_episodes_best_rate() -> None:
+    """The headroom of a once-per-episode clock schedule: per episode, the rate with the best schedule
+    reward (the lower rate on a tie, whatever the rows' order)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from clock_headroom import oracle
+    finally:
+        sys.path.pop(0)
+    rows = [
+        {"track": "t", "seed": 1, "rate": 1.0, "reward": -30.0},
+        {"track": "t", "seed": 1, "rate": 1.2, "reward": -25.0},
+        {"track": "t", "seed": 1, "rate": 1.4, "reward": -90.0},
+        {"track": "t", "seed": 2, "rate": 1.2, "reward": -20.0},
+        {"track": "t", "seed": 2, "rate": 1.0, "reward": -20.0},
+        {"track": "u", "seed": 1, "rate": 1.4, "reward": -10.0},
+    ]
+    for order in (rows, rows[::-1]):
+        best = {(r["track"], r["seed"]): r["rate"] for r in oracle(order)}
+        assert best == {("t", 1): 1.2, ("t", 2): 1.0, ("u", 1): 1.4}
+
+
+def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
+    """benchmarks/clock_headroom.py runs the LQR at each rate on selection seeds; the oracle's mean
+    schedule reward is at least every constant rate's, and its rates count the episodes."""
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "clock_headroom.py"
+    args = [sys.executable, str(script), "--episodes", "2", "--seed", "1001", "--workers", "1"]
+    res = subprocess.run(
+        [*args, "--tracks", "paper", "--rates", "1.0,1.3"], check=False, capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    row = next(line for line in res.stdout.splitlines() if line.startswith("| paper |"))
+    cells = [c.strip() for c in row.strip("|").split(" | ")]
+    assert len(cells) == 5, cells  # track, two rates, the oracle, its rates
+    rewards = [float(c.split(" · ")[2].removesuffix(" s")) for c in cells[1:4]]
+    assert rewards[2] >= max(rewards[:2]), rewards
+    counts = re.fullmatch(r"1: (\d), 1\.3: (\d)", cells[4])
+    assert counts is not None and int(counts[1]) + int(counts[2]) == 2, cells[4]
+    bad = subprocess.run([*args, "--rates", "1.0,3"], check=False, capture_output=True, text=True)
+    assert bad.returncode == 2 and "--rates" in bad.stderr
+    refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
+    assert refused.returncode == 2 and "selection seeds" in refused.stderr
