@@ -16,16 +16,13 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 import crane_env  # noqa: F401  (registers the tracks)
-from agents.benchmark import resolve_tracks
-from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.benchmark.cli import map_episodes, selection_parser, selection_seeds, selection_tracks
 from agents.benchmark.runner import run_episode
 from agents.clock_schedule import schedule_reward
 from agents.lqr import MAX_CLOCK_RATE, LQRAgent
@@ -79,14 +76,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--rates: expected comma-separated numbers, got {args.rates!r}")
     if not rates or not all(0.0 < r <= MAX_CLOCK_RATE for r in rates):
         parser.error(f"--rates: expected rates in (0, {MAX_CLOCK_RATE}], got {args.rates!r}")
-    try:
-        tracks = resolve_tracks(args.tracks)
-    except ValueError as err:
-        parser.error(str(err))
+    tracks = selection_tracks(parser, args.tracks)
     start = time.perf_counter()
     jobs = [(t.id, r, s) for t in tracks for r in rates for s in seeds]
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(tqdm(pool.map(_episode, jobs), total=len(jobs), desc="episodes", file=sys.stderr))
+    rows = map_episodes(_episode, jobs, args.workers)
     print(f"Clock rates of the LQR and the per-episode oracle, seeds {seeds[0]}-{seeds[-1]}")
     print(f"({time.perf_counter() - start:.0f} s)\n")
     print("| track | " + " | ".join(f"rate {r:g}" for r in rates) + " | oracle | oracle's rates |")

@@ -17,9 +17,8 @@ import statistics
 import sys
 import time
 
-from agents.benchmark import resolve_tracks
 from agents.benchmark import run as run_benchmark
-from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.benchmark.cli import selection_parser, selection_seeds, selection_tracks
 from agents.lqr import LQRAgent
 
 #: variant -> (speed_margin, accel_margin) of the LQR's reference (the first is the shipped design)
@@ -43,10 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tracks", default="paper,pick_and_place", help="comma-separated tracks")
     args = parser.parse_args(argv)
     seeds = selection_seeds(parser, args)
-    try:
-        tracks = resolve_tracks(args.tracks)
-    except ValueError as err:
-        parser.error(str(err))
+    tracks = selection_tracks(parser, args.tracks)
     start = time.perf_counter()
     records = run_benchmark(list(VARIANTS), tracks, list(seeds), workers=args.workers, loader=load_variant)
     print("| reference margins | " + " | ".join(t.name for t in tracks) + " |")

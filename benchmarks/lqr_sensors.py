@@ -20,14 +20,13 @@ from __future__ import annotations
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import crane_env  # noqa: F401  (registers the tracks)
-from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.benchmark.cli import map_episodes, selection_parser, selection_seeds
 from agents.benchmark.runner import run_episode
 from agents.lqr import LQRAgent
 from crane_env.envs.sensors import SensorParams
@@ -67,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     seeds = selection_seeds(parser, args)
     start = time.perf_counter()
     jobs = [(v, s) for v in VARIANTS for s in seeds]
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(_episode, jobs))
+    rows = map_episodes(_episode, jobs, args.workers)
     print(f"LQR, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
     print("| variant | success | median t_s − T* | median final error | median residual oscillation |")
     print("| --- | --- | --- | --- | --- |")

@@ -20,16 +20,13 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 import crane_env  # noqa: F401  (registers the tracks)
-from agents.benchmark import resolve_tracks
-from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.benchmark.cli import map_episodes, selection_parser, selection_seeds, selection_tracks
 from agents.benchmark.runner import run_episode
 from agents.lqr import LQRAgent
 
@@ -113,14 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown or not variants:
         parser.error(f"--variants: unknown {unknown}; known are {list(VARIANTS)}")
-    try:
-        tracks = resolve_tracks(args.tracks)
-    except ValueError as err:
-        parser.error(str(err))
+    tracks = selection_tracks(parser, args.tracks)
     start = time.perf_counter()
     jobs = [(t.id, v, s) for t in tracks for v in variants for s in seeds]
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(tqdm(pool.map(_episode, jobs), total=len(jobs), desc="episodes", file=sys.stderr))
+    rows = map_episodes(_episode, jobs, args.workers)
     print(f"LQR variants, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
     print(
         "| track | variant | success | median t_s − T* | median final error | median residual oscillation "

@@ -255,3 +255,27 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
     assert bad.returncode == 2 and "--rates" in bad.stderr
     refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
+
+
+@pytest.mark.parametrize(
+    ("script", "extra", "rows"),
+    [
+        ("lqr_sensors.py", [], ["realistic", "no_noise", "no_noise_no_delay", "pick_and_place"]),
+        ("lqr_headroom.py", ["--tracks", "paper"], ["shipped (0.9, 0.8)", "speed 1.0, ramp 0.8"]),
+    ],
+)
+def test_the_lqr_design_scripts_report_a_row_per_variant(
+    script: str, extra: list[str], rows: list[str]
+) -> None:
+    """benchmarks/lqr_sensors.py and lqr_headroom.py run on selection seeds, print one table row per
+    variant with its success count, and refuse evaluation seeds."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / script
+    args = [sys.executable, str(path), "--episodes", "1", "--workers", "1"]
+    res = subprocess.run([*args, "--seed", "1001", *extra], check=False, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    for name in rows:
+        line = next((x for x in res.stdout.splitlines() if x.startswith(f"| {name} |")), None)
+        assert line is not None, (name, res.stdout)
+        assert re.search(r"\| [01]/1 ", line), line
+    refused = subprocess.run([*args, "--seed", "5", *extra], check=False, capture_output=True, text=True)
+    assert refused.returncode == 2 and "selection seeds" in refused.stderr

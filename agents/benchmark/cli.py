@@ -17,12 +17,19 @@ import os
 import shlex
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import TypeVar
 
-from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, resolve_tracks, seed_range
+from tqdm import tqdm
 
-__all__ = ["build_parser", "main", "selection_parser", "selection_seeds"]
+from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
+
+__all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
+
+_Job = TypeVar("_Job")
+_Row = TypeVar("_Row")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -154,3 +161,18 @@ def selection_seeds(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"--seed: the seeds must be selection seeds {SELECTION_SEEDS.start}-{SELECTION_SEEDS.stop - 1}"
         )
     return seeds
+
+
+def selection_tracks(parser: argparse.ArgumentParser, spec: str) -> list[Track]:
+    """The tracks ``spec`` names (comma-separated, or ``"all"``); the parser's error (exit 2) otherwise."""
+    try:
+        return resolve_tracks(spec)
+    except ValueError as err:
+        parser.error(str(err))
+
+
+def map_episodes(episode: Callable[[_Job], _Row], jobs: Sequence[_Job], workers: int) -> list[_Row]:
+    """``episode`` over ``jobs`` on ``workers`` processes, results in the jobs' order, with a progress
+    bar on stderr (``episode`` must be a module-level function, for the worker processes)."""
+    with ProcessPoolExecutor(workers) as pool:
+        return list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes", file=sys.stderr))
