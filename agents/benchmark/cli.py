@@ -22,8 +22,6 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TypeVar
 
-from tqdm import tqdm
-
 from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
@@ -174,5 +172,7 @@ def selection_tracks(parser: argparse.ArgumentParser, spec: str) -> list[Track]:
 def map_episodes(episode: Callable[[_Job], _Row], jobs: Sequence[_Job], workers: int) -> list[_Row]:
     """``episode`` over ``jobs`` on ``workers`` processes, results in the jobs' order, with a progress
     bar on stderr (``episode`` must be a module-level function, for the worker processes)."""
+    from tqdm import tqdm  # the plot/test extras' (the design scripts need them anyway)
+
     with ProcessPoolExecutor(workers) as pool:
         return list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes", file=sys.stderr))
