@@ -6,11 +6,17 @@ Variants (all on ``CraneWindNoisy-v0``, the same seeds, the same tasks, loads an
 * ``realistic``: the track as it is (MODEL.md §9);
 * ``no_noise``: every σ 0 (encoders, rope angle, anemometer); the rope angle still 0.1 s late, the
   anemometer still a 1 s mean, the 0.1 s dead time still there;
+* ``exact_anemometer``: only the anemometer's errors gone (σ 0, averaged over one control period
+  instead of 1 s), the rest as on the track;
+* ``no_delay``: only the rope sensor's latency and the drives' dead time gone (the controller told
+  so), the noise kept;
 * ``no_noise_no_delay``: also no latency and no dead time (the controller told so): what is left is
   the measurement itself, the rope angle instead of the box's state (C's velocity, axes, ω);
 
-and, for reference, ``pick_and_place``: the same episodes with the true state observed. Seeds are
-selection seeds (1000–1999) by default: this is a design tool, it never looks at evaluation seeds.
+and, for reference, ``pick_and_place``: the same episodes with the true state observed. Beside the
+strict metrics (MODEL.md §8), each row counts how many of the episodes that ``realistic`` loses it
+wins: what removing that error would recover. Seeds are selection seeds (1000–1999) by default:
+this is a design tool, it never looks at evaluation seeds.
 
     python benchmarks/lqr_sensors.py [--episodes 20] [--seed 1000]
 """
@@ -41,6 +47,16 @@ _SILENT = {
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
     "realistic": ("CraneWindNoisy-v0", {}, {}),
     "no_noise": ("CraneWindNoisy-v0", {"sensors": SensorParams(**_SILENT)}, {}),
+    "exact_anemometer": (
+        "CraneWindNoisy-v0",
+        {"sensors": SensorParams(anemometer_sigma=0.0, anemometer_window=0.1)},
+        {},
+    ),
+    "no_delay": (
+        "CraneWindNoisy-v0",
+        {"sensors": SensorParams(rope_angle_latency=0.0, dead_time=0.0)},
+        {"sensor_delay_steps": 0, "dead_time_steps": 0},
+    ),
     "no_noise_no_delay": (
         "CraneWindNoisy-v0",
         {"sensors": SensorParams(**_SILENT, rope_angle_latency=0.0, dead_time=0.0)},
@@ -68,15 +84,20 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(v, s) for v in VARIANTS for s in seeds]
     rows = map_episodes(_episode, jobs, args.workers)
     print(f"LQR, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
-    print("| variant | success | median t_s − T* | median final error | median residual oscillation |")
-    print("| --- | --- | --- | --- | --- |")
+    lost = {r[1] for r in rows if r[0] == "realistic" and not r[2]}
+    print(
+        "| variant | success | won of realistic's lost | median t_s − T* | median final error "
+        "| median residual oscillation |"
+    )
+    print("| --- | --- | --- | --- | --- | --- |")
     for variant in VARIANTS:
         mine = [r for r in rows if r[0] == variant]
         wins = [r[3] for r in mine if r[2]]
+        recovered = sum(r[2] for r in mine if r[1] in lost)
         excess = f"{np.median(wins):.1f} s" if wins else "–"
         print(
-            f"| {variant} | {len(wins)}/{len(mine)} | {excess} | {np.median([r[4] for r in mine]):.3f} m "
-            f"| {np.median([r[5] for r in mine]):.3f} m |"
+            f"| {variant} | {len(wins)}/{len(mine)} | {recovered}/{len(lost)} | {excess} "
+            f"| {np.median([r[4] for r in mine]):.3f} m | {np.median([r[5] for r in mine]):.3f} m |"
         )
     return 0 if all(math.isfinite(r[4]) for r in rows) else 1
 

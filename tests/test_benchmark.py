@@ -260,7 +260,11 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
 @pytest.mark.parametrize(
     ("script", "extra", "rows"),
     [
-        ("lqr_sensors.py", [], ["realistic", "no_noise", "no_noise_no_delay", "pick_and_place"]),
+        (
+            "lqr_sensors.py",
+            ["--seed", "1004"],  # an episode the realistic track loses, so the recovery column counts one
+            ["realistic", "no_noise", "exact_anemometer", "no_delay", "no_noise_no_delay", "pick_and_place"],
+        ),
         ("lqr_headroom.py", ["--tracks", "paper"], ["shipped (0.9, 0.8)", "speed 1.0, ramp 0.8"]),
     ],
 )
@@ -268,14 +272,20 @@ def test_the_lqr_design_scripts_report_a_row_per_variant(
     script: str, extra: list[str], rows: list[str]
 ) -> None:
     """benchmarks/lqr_sensors.py and lqr_headroom.py run on selection seeds, print one table row per
-    variant with its success count, and refuse evaluation seeds."""
+    variant with its success count (lqr_sensors.py also its wins among the realistic track's losses),
+    and refuse evaluation seeds."""
     path = Path(__file__).resolve().parents[1] / "benchmarks" / script
     args = [sys.executable, str(path), "--episodes", "1", "--workers", "1"]
     res = subprocess.run([*args, "--seed", "1001", *extra], check=False, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr[-2000:]
+    realistic_lost = 1 - int("| realistic | 1/1 " in res.stdout)
     for name in rows:
         line = next((x for x in res.stdout.splitlines() if x.startswith(f"| {name} |")), None)
         assert line is not None, (name, res.stdout)
         assert re.search(r"\| [01]/1 ", line), line
-    refused = subprocess.run([*args, "--seed", "5", *extra], check=False, capture_output=True, text=True)
+        if script == "lqr_sensors.py":  # a variant's wins among the realistic track's losses
+            (successes, _), (won, lost) = (map(int, f) for f in re.findall(r"\| (\d+)/(\d+) ", line)[:2])
+            assert lost == realistic_lost and won <= lost, line
+            assert won == (successes if lost else 0), line
+    refused = subprocess.run([*args, *extra, "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
