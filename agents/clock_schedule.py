@@ -14,6 +14,14 @@ as good as one that stays. So the schedule is trained on
 the benchmark's own quantity: the reward of an episode is minus its settle time t_s (s,
 :func:`schedule_reward`, from :func:`crane_env.metrics.episode_metrics`), given at the episode's end.
 
+With ``paired`` the reward is the schedule's advantage over the reference on the same episode:
+minus t_s, minus the reference's own −t_s at its base rate on a twin of the episode (a deep copy of
+the environment just after the reset: the same task, load, wind and sensor noise). Why: most of an
+episode's settle time comes from its draw (the move's length, the gusts), which the policy cannot
+change and, for the gusts, not even see; the rate changes it by about a second. Subtracting the
+reference on the same draw (common random numbers) leaves the rate's own effect, at the price of a
+second episode per decision. 0 is the reference; the units stay seconds.
+
 The reward is computed from ``info`` (the true state), as any reward is; the policy and the reference
 act on the observation alone.
 
@@ -23,6 +31,7 @@ act on the observation alone.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -94,11 +103,12 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     reference drives ``period`` control steps (or to the episode's end).
 
     Observation: the wrapped environment's, at the decision. Action: one entry in [−1, 1], the clock
-    (module docstring). Reward (s, < 0): 0, except at the step that ends the episode, where it is
+    (module docstring). Reward (s): 0, except at the step that ends the episode, where it is
     :func:`schedule_reward` of the episode's strict metrics (minus t_s, or minus T_end if it did not
-    settle). ``info`` is the last control step's, plus ``control_steps`` (how many this step took).
-    :attr:`control_steps_total` counts every control step since construction (the env-steps of a
-    training run).
+    settle; < 0), less, with ``paired``, the reference's own on a twin of the episode (> 0: the
+    schedule settled sooner). ``info`` is the last control step's, plus ``control_steps`` (how many
+    this step took) and, with ``paired``, ``reference_reward``. :attr:`control_steps_total` counts every
+    control step since construction, the twins' included (the env-steps of a training run).
 
     Args:
         env: a CraneWind environment or ``CraneWindMixture-v0`` (anything with ``options`` and the
@@ -106,18 +116,27 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
         reference: name of the reference agent for :func:`agents.load_agent` (e.g. ``"lqr_fast"``).
         clock: the policy's authority over the rate (-, in (0, 1)).
         period: control steps per decision (0: one decision per episode, at the reset).
+        paired: reward the advantage over the reference at its base rate on a twin of each episode
+            (module docstring).
 
     Raises:
-        ValueError: naming ``reference``, ``clock`` or ``period`` (see :func:`check_schedule`).
+        ValueError: naming ``reference``, ``clock``, ``period`` (see :func:`check_schedule`) or
+            ``paired`` (not a bool).
     """
 
-    def __init__(self, env: gym.Env, reference: str, clock: float, period: int = 0) -> None:
+    def __init__(
+        self, env: gym.Env, reference: str, clock: float, period: int = 0, paired: bool = False
+    ) -> None:
         from . import load_agent
 
         super().__init__(env)
+        if not isinstance(paired, bool):
+            raise ValueError(f"paired: expected True or False, got {paired!r}")
         self.reference_name = reference
         self.reference = load_agent(reference)
         self.base_rate, self.clock, self.period = check_schedule(self.reference, clock, period)
+        self.paired = paired
+        self._reference_reward = 0.0
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.control_steps_total = 0
         self._obs: np.ndarray | None = None
@@ -126,28 +145,57 @@ class ClockScheduleEnv(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarra
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
+        if self.paired:
+            self._reference_reward = self._reference_on_twin(obs, info)
         self.reference.reset()
         self._obs, self._info = obs, info
         self._samples = EpisodeSamples(info)
         return obs, info
+
+    def _reference_on_twin(self, obs: np.ndarray, info: dict[str, Any]) -> float:
+        """The reference's :func:`schedule_reward` at its base rate on a deep copy of the environment
+        as it is now, just reset: the same episode (the copy carries the random streams)."""
+        twin = copy.deepcopy(self.env)
+        self.reference.reset()
+        self.reference.clock_rate = self.base_rate  # type: ignore[attr-defined]
+        samples = EpisodeSamples(info)
+        self._drive(twin, obs, info, samples, 0)
+        reward = schedule_reward(samples.metrics(twin.unwrapped.options))  # type: ignore[attr-defined]
+        twin.close()
+        return reward
+
+    def _drive(
+        self, env: gym.Env, obs: np.ndarray, info: dict[str, Any], samples: EpisodeSamples, limit: int
+    ) -> tuple[np.ndarray, dict[str, Any], bool, bool, int]:
+        """The reference drives ``env`` from (obs, info) for ``limit`` control steps (0: to the
+        episode's end), each step's ``info`` added to ``samples``: (obs, info, terminated, truncated,
+        steps)."""
+        terminated = truncated = False
+        steps = 0
+        while not (terminated or truncated) and (limit == 0 or steps < limit):
+            obs, _, terminated, truncated, info = env.step(self.reference.act(obs, info))
+            steps += 1
+            samples.add(info)
+        self.control_steps_total += steps
+        return obs, info, terminated, truncated, steps
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         samples = self._samples
         if self._obs is None or samples is None:
             raise RuntimeError("ClockScheduleEnv: reset() before step()")
         self.reference.clock_rate = schedule_rate(action, self.base_rate, self.clock)  # type: ignore[attr-defined]
-        reward, steps = 0.0, 0
-        obs, info = self._obs, self._info
-        terminated = truncated = False
-        while not (terminated or truncated) and (self.period == 0 or steps < self.period):
-            obs, _, terminated, truncated, info = self.env.step(self.reference.act(obs, info))
-            steps += 1
-            samples.add(info)
-        self.control_steps_total += steps
+        reward = 0.0
+        obs, info, terminated, truncated, steps = self._drive(
+            self.env, self._obs, self._info, samples, self.period
+        )
         if terminated or truncated:  # the episode's reward, all at its end
             reward = schedule_reward(samples.metrics(self.env.unwrapped.options))  # type: ignore[attr-defined]
+            reward -= self._reference_reward  # 0 unless paired
         self._obs, self._info = obs, info
-        return obs, reward, terminated, truncated, {**info, "control_steps": steps}
+        extra: dict[str, Any] = {"control_steps": steps}
+        if self.paired:
+            extra["reference_reward"] = self._reference_reward
+        return obs, reward, terminated, truncated, {**info, **extra}
 
 
 class ScheduledAgent:

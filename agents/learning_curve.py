@@ -26,7 +26,8 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     ``run``: its evaluation environment (``run.json``: env id and options), one episode per seed from
     the first evaluation seed on, as train.py's evaluation runs them when there are at most 8 (one
     sub-environment each, seeded ``seed + i``). For a clock schedule's run the return is the schedule's
-    (:func:`agents.clock_schedule.schedule_reward`: minus the settle time), not the env's."""
+    (:func:`agents.clock_schedule.schedule_reward`: minus the settle time), not the env's; for a paired
+    schedule, less the schedule's reference's own on the same episode (0 for the reference itself)."""
     import gymnasium as gym
 
     import crane_env  # noqa: F401  (registers the ids)
@@ -49,7 +50,12 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
             from .clock_schedule import schedule_reward
 
             record = run_episode(env, agent, seed, track="evaluation", agent_name=agent_name)
-            returns.append(schedule_reward(record.metrics))
+            advantage = schedule_reward(record.metrics)
+            if meta["schedule"].get("paired"):  # less the schedule's own reference on the episode
+                base = load_agent(meta["schedule"]["reference"])
+                record = run_episode(env, base, seed, track="evaluation", agent_name="reference")
+                advantage -= schedule_reward(record.metrics)
+            returns.append(advantage)
             continue
         obs, info = env.reset(seed=seed)
         agent.reset()
@@ -88,6 +94,8 @@ def plot_learning_curves(
         residual, schedule = meta.get("residual"), meta.get("schedule")
         if schedule:
             label += f", clock schedule of {schedule['reference']} ±{schedule['clock']:g}"
+            if schedule.get("paired"):
+                label += ", paired reward"
             scheduled = True
         elif residual:
             label += f", residual on {residual['reference']}"

@@ -262,8 +262,8 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
 
 
 def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
-    """The clock schedule of a YAML block, ``{reference, clock[, period]}`` (agent name, authority (-),
-    control steps per decision) or None: rl-zoo3's ``env_wrapper`` naming
+    """The clock schedule of a YAML block, ``{reference, clock[, period][, paired]}`` (agent name,
+    authority (-), control steps per decision, the reward paired with the reference's) or None: rl-zoo3's ``env_wrapper`` naming
     :class:`agents.clock_schedule.ClockScheduleEnv` with its keyword arguments. A block cannot have both
     a schedule and a residual."""
     from .clock_schedule import SCHEDULE_WRAPPER
@@ -275,9 +275,9 @@ def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     if not found:
         return None
     schedule = dict(found[0][SCHEDULE_WRAPPER] or {})
-    if not {"reference", "clock"} <= set(schedule) <= {"reference", "clock", "period"}:
+    if not {"reference", "clock"} <= set(schedule) <= {"reference", "clock", "period", "paired"}:
         raise ValueError(
-            f"env_wrapper: expected the keys reference, clock and optionally period, got {schedule!r}"
+            f"env_wrapper: expected the keys reference, clock and optionally period and paired, got {schedule!r}"
         )
     if residual_of(hp):
         raise ValueError("env_wrapper: a clock schedule and a residual (vec_env_wrapper) cannot be combined")

@@ -95,6 +95,36 @@ def test_one_decision_per_episode_is_the_lqr_at_that_rate_and_its_reward_minus_t
     assert reward == -record.metrics.settle_time
 
 
+def test_a_paired_reward_is_the_advantage_over_the_reference_on_the_same_episode() -> None:
+    """paired: the reference runs a twin of each episode at its base rate first. The episode itself is
+    bitwise the unpaired one, and the reward is −t_s at the chosen rate minus −t_s of ``lqr_fast`` on
+    the same seed, as the benchmark's loop measures both; at a = 0 it is exactly 0."""
+    seed, tracks = 4321, ["pick_and_place"]
+    env = ClockScheduleEnv(TrackMixtureEnv(tracks=tracks), "lqr_fast", clock=0.3, paired=True)
+    plain = ClockScheduleEnv(TrackMixtureEnv(tracks=tracks), "lqr_fast", clock=0.3)
+    obs, _ = env.reset(seed=seed)
+    assert np.array_equal(obs, plain.reset(seed=seed)[0])  # the twin leaves the episode as it was
+    steps = env.unwrapped.options.max_episode_steps  # type: ignore[attr-defined]
+    assert env.control_steps_total == steps  # the twin's steps count as training steps
+    action = np.array([0.5], dtype=np.float32)
+    _, reward, _, _, info = env.step(action)
+    _, plain_reward, _, _, plain_info = plain.step(action)
+    assert np.array_equal(info["load_com"], plain_info["load_com"])
+    fast = run_episode(
+        TrackMixtureEnv(tracks=tracks), LQRAgent(clock_rate=1.1), seed, track="m", agent_name="f"
+    )
+    assert info["reference_reward"] == _minus_settle_time(fast)
+    assert reward == plain_reward - _minus_settle_time(fast) and reward != 0.0
+    assert env.control_steps_total == 2 * steps
+    env.reset(seed=seed)
+    assert env.step(np.zeros(1, dtype=np.float32))[1] == 0.0  # the reference against itself
+
+
+def test_a_paired_schedule_must_say_true_or_false() -> None:
+    with pytest.raises(ValueError, match="paired"):
+        ClockScheduleEnv(TrackMixtureEnv(), "lqr_fast", 0.3, paired="yes")  # type: ignore[arg-type]
+
+
 def test_a_decision_every_period_steps_matches_the_scheduled_agent() -> None:
     """period 100: the wrapper's decisions and the evaluation agent's give the same trajectory; the
     reward is 0 until the step that ends the episode, which gets minus its settle time."""
@@ -145,6 +175,8 @@ def test_the_wrapper_refuses_a_step_before_reset_and_a_nan_clock() -> None:
 def test_schedule_of_reads_rl_zoo3s_env_wrapper_and_refuses_what_it_does_not_know() -> None:
     hp: dict[str, Any] = {"env_wrapper": [{WRAPPER: {"reference": "lqr_fast", "clock": 0.3}}]}
     assert schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+    paired = {"env_wrapper": [{WRAPPER: {"reference": "lqr_fast", "clock": 0.3, "paired": True}}]}
+    assert schedule_of(paired) == {"reference": "lqr_fast", "clock": 0.3, "period": 0, "paired": True}
     assert schedule_of({}) is None
     with pytest.raises(ValueError, match="env_wrapper"):
         schedule_of({"env_wrapper": ["gymnasium.wrappers.TimeLimit"]})
@@ -216,3 +248,23 @@ def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -
     wrapper = ClockScheduleEnv(TrackMixtureEnv(), "lqr_fast", 0.3)
     wrapper.reset(seed=meta["selection_seeds"][0])
     assert ref == pytest.approx(wrapper.step(np.zeros(1, dtype=np.float32))[1], abs=1e-9)
+
+
+def test_a_paired_runs_reference_line_is_its_advantage_over_the_schedules_reference(tmp_path: Path) -> None:
+    """learning_curve.reference_returns for a paired schedule: the reference's −t_s less that of the
+    schedule's own reference (lqr_fast) on the run's evaluation episode, so lqr_fast's line is 0."""
+    from agents.learning_curve import reference_returns
+
+    meta = {
+        "hyperparams": {"env_id": "CraneWindMixture-v0"},
+        "selection_seeds": [1000, 1000],
+        "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0, "paired": True},
+    }
+    (tmp_path / "run.json").write_text(json.dumps(meta))
+    assert reference_returns(tmp_path, "lqr_fast").tolist() == [0.0]
+    lqr, fast = (
+        run_episode(TrackMixtureEnv(), agents.load_agent(name), 1000, track="m", agent_name=name)
+        for name in ("lqr", "lqr_fast")
+    )
+    expected = _minus_settle_time(lqr) - _minus_settle_time(fast)
+    assert reference_returns(tmp_path, "lqr").tolist() == [expected]

@@ -30,6 +30,8 @@ GENERALIST_CONFIGS = (
     "ppo_clock_generalist_sde.yml",
     "ppo_schedule.yml",
     "sac_schedule.yml",
+    "ppo_schedule_paired.yml",
+    "sac_schedule_paired.yml",
 )
 
 
@@ -163,7 +165,8 @@ def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
     residual = training.residual_of(hp)
     if "schedule" in name:  # the clock schedules: the LQR's clock alone, no residual
         assert residual is None
-        assert training.schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
+        paired = {"paired": True} if "paired" in name else {}
+        assert training.schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0, **paired}
     elif "plain" in name:
         assert residual is None
     elif "clock" in name:  # the clocked residuals: on the LQR, which has a clock
