@@ -10,6 +10,11 @@ choice between models ever looks at the episodes the benchmark reports. The winn
 ``run.json`` are copied to ``--out`` with a ``selection.json`` that lists every score, each file
 atomically (a temporary file renamed over the old one), so an interrupted copy leaves whole files,
 never a truncated one.
+
+``--against lqr_fast,ppo`` also scores those agents (:func:`agents.load_agent` names or folders) on the
+same episodes, for comparison only: they are printed and listed under ``against`` in
+``selection.json``, and never shipped. That is how a new run is weighed against the shipped model
+and the classical controller, on selection seeds.
 """
 
 from __future__ import annotations
@@ -63,7 +68,12 @@ def score(records: Sequence[EpisodeRecord]) -> dict[str, float]:
 
 def _load_candidate(spec: str) -> Agent:
     """The agent of a candidate, ``"<run>|<model zip>|<VecNormalize file or ''>"`` (a string, so that
-    the benchmark's worker processes can load it)."""
+    the benchmark's worker processes can load it), or of a comparison (``--against``): a name for
+    :func:`agents.load_agent`."""
+    if "|" not in spec:
+        from . import load_agent
+
+        return load_agent(spec)
     run, model, stats = spec.split("|")
     return _agent(Path(run), Path(model), Path(stats) if stats else None)
 
@@ -100,7 +110,15 @@ def main(argv: list[str] | None = None) -> int:
         default=1,
         help="every N-th checkpoint from the first (the final model always), to bound the cost",
     )
+    parser.add_argument(
+        "--against",
+        default="",
+        help="comma-separated agents scored on the same episodes for comparison, never shipped",
+    )
     args = parser.parse_args(argv)
+    against = [a for a in args.against.split(",") if a]
+    if any("|" in a for a in against):
+        parser.error(f"--against: agent names cannot contain '|', got {against}")
     if args.episodes < 1:
         parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
     seeds = list(range(args.seed, args.seed + args.episodes))
@@ -124,7 +142,13 @@ def main(argv: list[str] | None = None) -> int:
         found = [c for i, c in enumerate(found) if i % args.stride == 0 or i == len(found) - 1]
     scores: list[dict[str, Any]] = []
     specs = [f"{args.run}|{model}|{stats or ''}" for _, model, stats in found]
-    records = run_benchmark(specs, tracks, seeds, workers=args.workers, loader=_load_candidate)
+    records = run_benchmark(specs + against, tracks, seeds, workers=args.workers, loader=_load_candidate)
+    compared = [{"agent": name, **score([r for r in records if r.agent == name])} for name in against]
+    for s in compared:
+        print(
+            f"{s['agent']:>16}: success {s['success_rate']:.0%}, settle excess {s['median_settle_excess']:.1f} s, "
+            f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
+        )
     for (steps, model, _), spec in zip(found, specs):
         s = {"steps": steps, "model": str(model), **score([r for r in records if r.agent == spec])}
         scores.append(s)
@@ -148,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
             "tracks": [t.name for t in tracks],
             "best": best,
             "scores": scores,
+            "against": compared,
         },
         indent=2,
         default=str,

@@ -372,11 +372,19 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     assert "residual on direct_zv" in agent.name
     # --stride 2: the first checkpoint and the final model, not the one between
     args = [str(run), "--out", str(tmp_path / "s2"), "--episodes", "1", "--tracks", "paper", "--workers", "1"]
-    assert select([*args, "--stride", "2"]) == 0
-    scored = [
-        Path(s["model"]).name for s in json.loads((tmp_path / "s2/selection.json").read_text())["scores"]
-    ]
+    assert select([*args, "--stride", "2", "--against", "lqr,direct_zv"]) == 0
+    selection2 = json.loads((tmp_path / "s2/selection.json").read_text())
+    scored = [Path(s["model"]).name for s in selection2["scores"]]
     assert scored == ["rl_model_512_steps.zip", "final_model.zip"]
+    # --against: scored on the same episode as the benchmark scores it, never shipped
+    from agents.benchmark import resolve_tracks
+    from agents.benchmark import run as run_benchmark
+    from agents.select_checkpoint import score
+
+    assert [a["agent"] for a in selection2["against"]] == ["lqr", "direct_zv"]
+    lqr_records = run_benchmark(["lqr"], resolve_tracks("paper"), [1000], workers=1)
+    assert selection2["against"][0] == {"agent": "lqr", **score(lqr_records)}
+    assert "residual on direct_zv" in agents.load_agent(tmp_path / "s2").name
     with pytest.raises(SystemExit):
         select([*args, "--stride", "0"])
     import gymnasium as gym
