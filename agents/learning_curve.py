@@ -85,7 +85,7 @@ def plot_learning_curves(
 
     fig = Figure(figsize=(8, 4.5), dpi=100)
     ax = fig.add_subplot()
-    scheduled = False
+    scheduled = paired = False
     for run in runs:
         data = np.load(run / "evaluations.npz")
         steps, returns = data["timesteps"], data["results"]
@@ -96,6 +96,7 @@ def plot_learning_curves(
             label += f", clock schedule of {schedule['reference']} ±{schedule['clock']:g}"
             if schedule.get("paired"):
                 label += ", paired reward"
+                paired = True
             scheduled = True
         elif residual:
             label += f", residual on {residual['reference']}"
@@ -108,7 +109,11 @@ def plot_learning_curves(
         ax.fill_between(steps, mean - std, mean + std, alpha=0.2)
     for (name, ref), (color, ls) in zip((references or {}).items(), _REFERENCE_STYLES * 4):
         ax.axhline(
-            float(ref.mean()), color=color, ls=ls, lw=1.2, label=f"{name} alone (mean {ref.mean():.0f})"
+            float(ref.mean()),
+            color=color,
+            ls=ls,
+            lw=1.2,
+            label=f"{name} alone (mean {ref.mean():.{1 if scheduled else 0}f})",
         )
     if ylim is not None:
         ax.set_ylim(*ylim)
@@ -117,7 +122,13 @@ def plot_learning_curves(
         if scheduled
         else "environment steps"
     )
-    ax.set_ylabel("episode return (mean ± std over evaluation episodes)")
+    if paired:
+        quantity = "advantage over the schedule's reference, s"
+    elif scheduled:
+        quantity = "schedule return −t_s, s"
+    else:
+        quantity = "episode return"
+    ax.set_ylabel(f"{quantity} (mean ± std over evaluation episodes)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend()

@@ -274,21 +274,34 @@ def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> Non
     scheduled = fake_run(
         "scheduled", {"algo": "sac", "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0}}
     )
+    paired = fake_run(
+        "paired",
+        {"algo": "ppo", "schedule": {"reference": "lqr_fast", "clock": 0.3, "period": 0, "paired": True}},
+    )
     xlabels: list[str] = []
+    ylabels: list[str] = []
 
     def grab_x(fig: Figure, *args: object, **kwargs: object) -> None:
         xlabels.append(fig.axes[0].get_xlabel())
+        ylabels.append(fig.axes[0].get_ylabel())
         grab(fig, *args, **kwargs)
 
     with unittest.mock.patch.object(Figure, "savefig", grab_x):
         learning_curve.plot_learning_curves([run], tmp_path / "x.png", references={"lqr": np.array([-2.0])})
         learning_curve.plot_learning_curves([scheduled], tmp_path / "y.png")
+        learning_curve.plot_learning_curves(
+            [paired], tmp_path / "z.png", references={"lqr": np.array([-1.25])}
+        )
     assert labels == [
         "clocked: PPO, residual on lqr, clock ±0.5",
         "lqr alone (mean -2)",
         "scheduled: SAC, clock schedule of lqr_fast ±0.3",
+        "paired: PPO, clock schedule of lqr_fast ±0.3, paired reward",
+        "lqr alone (mean -1.2)",
     ]
     assert xlabels[0] == "environment steps" and "one per episode" in xlabels[1]
+    assert ylabels[0].startswith("episode return") and ylabels[1].startswith("schedule return")
+    assert ylabels[2].startswith("advantage over the schedule's reference")
 
 
 def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
