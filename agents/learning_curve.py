@@ -122,13 +122,12 @@ def plot_learning_curves(
         if scheduled
         else "environment steps"
     )
-    if paired:
-        quantity = "advantage over the schedule's reference, s"
+    if paired:  # short: the figure's height holds about 50 characters
+        ax.set_ylabel("advantage over the reference, s (mean ± std)")
     elif scheduled:
-        quantity = "schedule return −t_s, s"
+        ax.set_ylabel("schedule return −t_s, s (mean ± std)")
     else:
-        quantity = "episode return"
-    ax.set_ylabel(f"{quantity} (mean ± std over evaluation episodes)")
+        ax.set_ylabel("episode return (mean ± std over evaluation episodes)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend()

@@ -301,7 +301,7 @@ def test_learning_curve_labels_name_the_run_and_its_clock(tmp_path: Path) -> Non
     ]
     assert xlabels[0] == "environment steps" and "one per episode" in xlabels[1]
     assert ylabels[0].startswith("episode return") and ylabels[1].startswith("schedule return")
-    assert ylabels[2].startswith("advantage over the schedule's reference")
+    assert ylabels[2].startswith("advantage over the reference")
 
 
 def test_evaluations_reuse_the_same_wind(tmp_path: Path) -> None:
