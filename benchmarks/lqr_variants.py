@@ -28,6 +28,7 @@ import numpy as np
 import crane_env  # noqa: F401  (registers the tracks)
 from agents.benchmark.cli import map_episodes, selection_parser, selection_seeds, selection_tracks
 from agents.benchmark.runner import run_episode
+from agents.classical_model import LQRWeights
 from agents.lqr import LQRAgent
 
 #: variant -> LQRAgent keyword arguments (the first is the shipped design)
@@ -45,6 +46,13 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # the noisy track's filter kept on the box's start heading (the design until 2026-12-17, third session)
     "start_heading": {"heading_filter": False},
     "clock_1.1_start_heading": {"clock_rate": 1.1, "heading_filter": False},
+    # the noisy track's filter and the strong-wind design, tried against its losses in wind: the
+    # unexplained force's random walk slower or faster (shipped 0.05 m/s² per period), the storm
+    # weights stiffer, and the storm weights from a lower mean drag on (shipped 0.05–0.25 m/s²)
+    "drift_0.025": {"process_noise": (0.01, 0.01, 0.025)},
+    "drift_0.1": {"process_noise": (0.01, 0.01, 0.1)},
+    "storm_stiffer": {"storm_weights": LQRWeights(c=0.05, u=0.6)},
+    "storm_earlier": {"storm_schedule": (0.02, 0.1)},
 }
 
 
