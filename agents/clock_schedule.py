@@ -15,12 +15,14 @@ the benchmark's own quantity: the reward of an episode is minus its settle time 
 :func:`schedule_reward`, from :func:`crane_env.metrics.episode_metrics`), given at the episode's end.
 
 With ``paired`` the reward is the schedule's advantage over the reference on the same episode:
-minus t_s, minus the reference's own −t_s at its base rate on a twin of the episode (a deep copy of
+its −t_s less the reference's own −t_s at its base rate on a twin of the episode (a deep copy of
 the environment just after the reset: the same task, load, wind and sensor noise). Why: most of an
 episode's settle time comes from its draw (the move's length, the gusts), which the policy cannot
 change and, for the gusts, not even see; the rate changes it by about a second. Subtracting the
 reference on the same draw (common random numbers) leaves the rate's own effect, at the price of a
-second episode per decision. 0 is the reference; the units stay seconds.
+second episode per decision. 0 is the reference; the units stay seconds. Measured (README,
+Generalist RL): the paired schedules learned other rates and tied the unpaired ones on selection
+seeds.
 
 The reward is computed from ``info`` (the true state), as any reward is; the policy and the reference
 act on the observation alone.
