@@ -233,7 +233,6 @@ class LQRAgent:
         self._kf_p = np.tile(np.diag([0.05, 0.05, 0.05, 0.05, 0.3]) ** 2, (2, 2, 1, 1))
         self._kf_score = np.zeros(2)
         self._turned = False  # the heading the estimate and the gains use
-        self._hypothesis = False  # the heading the observer's matrices are drawn for
         # per period: rope length, damping, tip acceleration, mid-period tip velocity, drag per mass
         self._periods: list[_Period] = []
         self._estimate_now: np.ndarray | None = None
@@ -507,19 +506,22 @@ class LQRAgent:
         scale = rho / math.sqrt(1.0 + tx * tx + ty * ty)
         return np.array([tx * scale, ty * scale])
 
-    def _observer_step(self, x: np.ndarray, period: _Period) -> np.ndarray:
-        """The observer's state (5, 2) advanced over one recorded period (both axes at once)."""
+    def _observer_step(self, x: np.ndarray, period: _Period, turned: bool) -> np.ndarray:
+        """The observer's state (5, 2) advanced over one recorded period (both axes at once), the box
+        a quarter turn from its start heading if ``turned``."""
         v = period.drag - period.acceleration - period.damping * period.tip_velocity
         out = np.empty_like(x)
         for axis in range(2):
-            phi, gamma = self._observer_matrices(period.rope_length, period.damping, axis)
+            phi, gamma = self._observer_matrices(period.rope_length, period.damping, axis, turned)
             out[:, axis] = phi @ x[:, axis] + gamma * v[axis]
         return out
 
-    def _observer_matrices(self, rho: float, damping: float, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    def _observer_matrices(
+        self, rho: float, damping: float, axis: int, turned: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, Γ) of the observer along world ``axis`` under the current heading hypothesis, cached on a
         1 mm grid of ρ and 0.002/s of damping."""
-        inertia_axis = self._inertia_axis(axis, self._hypothesis)
+        inertia_axis = self._inertia_axis(axis, turned)
         key = (round(rho, 3), round(damping / 0.002), -1 if inertia_axis is None else inertia_axis)
         found = self._observer_cache.get(key)
         if found is None:
@@ -580,11 +582,10 @@ class LQRAgent:
         forget = math.exp(-dt / self.heading_memory)
         turns = (False, True) if self.heading_filter and self._load.attach_height > 0 else (False,)
         for h, turned in enumerate(turns):
-            self._hypothesis = turned
-            x = self._observer_step(self._kf_x[h], old)
+            x = self._observer_step(self._kf_x[h], old, turned)
             log_likelihood = 0.0
             for axis in range(2):
-                phi, _ = self._observer_matrices(old.rope_length, old.damping, axis)
+                phi, _ = self._observer_matrices(old.rope_length, old.damping, axis, turned)
                 p = phi @ self._kf_p[h, axis] @ phi.T + self._process_noise
                 s = p[0, 0] + r_meas
                 nu = y[axis] - x[0, axis]
@@ -598,13 +599,12 @@ class LQRAgent:
         now, other = int(self._turned), 1 - int(self._turned)
         if len(turns) == 2 and self._kf_score[other] > self._kf_score[now] + self.heading_margin:
             self._turned = not self._turned
-        self._hypothesis = self._turned
         x = self._kf_x[int(self._turned)].copy()
         # to now through the recorded periods, then ahead through the commands already given
         for j in range(k - ls, k):
-            x = self._observer_step(x, recorded(j))
+            x = self._observer_step(x, recorded(j), self._turned)
         q, qd = self._q.copy(), self._qd.copy()
         for j in range(k, k + ld):
             q, qd, record = self._period(q, qd, applied(j), drag, damping)
-            x = self._observer_step(x, record)
+            x = self._observer_step(x, record, self._turned)
         return q, qd, x

@@ -263,8 +263,9 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
 
 def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     """The clock schedule of a YAML block, ``{reference, clock[, period][, paired]}`` (agent name,
-    authority (-), control steps per decision, the reward paired with the reference's) or None: rl-zoo3's ``env_wrapper`` naming
-    :class:`agents.clock_schedule.ClockScheduleEnv` with its keyword arguments. A block cannot have both
+    authority (-), control steps per decision, the reward paired with the reference's) or None:
+    rl-zoo3's ``env_wrapper`` naming :class:`agents.clock_schedule.ClockScheduleEnv` with its keyword
+    arguments. A block cannot have both
     a schedule and a residual."""
     from .clock_schedule import SCHEDULE_WRAPPER
 
