@@ -13,12 +13,18 @@ Variants (all on ``CraneWindNoisy-v0``, the same seeds, the same tasks, loads an
 * ``no_noise_no_delay``: also no latency and no dead time (the controller told so): what is left is
   the measurement itself, the rope angle instead of the box's state (C's velocity, axes, ω);
 
+* ``no_noise_sharp``, ``exact_sharp``: ``no_noise`` and ``no_noise_no_delay`` with also the exact
+  anemometer, each with the filter told that the rope angle is exact (σ 0.01° instead of 0.2°): what
+  the filter's model of the rope-and-box pendulum gets from readings without error (the variants
+  above keep the filter as shipped, so they measure the sensors' errors as the shipped filter
+  sees them, not what error-free readings could give);
+
 and, for reference, ``pick_and_place``: the same episodes with the true state observed. Beside the
 strict metrics (MODEL.md §8), each row counts how many of the episodes that ``realistic`` loses it
 wins: what removing that error would recover. Seeds are selection seeds (1000–1999) by default:
 this is a design tool, it never looks at evaluation seeds.
 
-    python benchmarks/lqr_sensors.py [--episodes 20] [--seed 1000]
+    python benchmarks/lqr_sensors.py [--episodes 20] [--seed 1000] [--variants realistic,exact_sharp]
 """
 
 from __future__ import annotations
@@ -43,6 +49,9 @@ _SILENT = {
     "rope_angle_sigma": 0.0,
     "anemometer_sigma": 0.0,
 }
+#: the rope-angle σ (rad) the filter assumes in the ``*_sharp`` variants: nearly exact readings
+_SHARP = math.radians(0.01)
+
 #: variant -> (env id, env kwargs, LQRAgent kwargs)
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
     "realistic": ("CraneWindNoisy-v0", {}, {}),
@@ -62,6 +71,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
         {"sensors": SensorParams(**_SILENT, rope_angle_latency=0.0, dead_time=0.0)},
         {"sensor_delay_steps": 0, "dead_time_steps": 0},
     ),
+    "no_noise_sharp": (
+        "CraneWindNoisy-v0",
+        {"sensors": SensorParams(**_SILENT)},
+        {"rope_sigma": _SHARP},
+    ),
+    "exact_sharp": (
+        "CraneWindNoisy-v0",
+        {"sensors": SensorParams(**_SILENT, anemometer_window=0.1, rope_angle_latency=0.0, dead_time=0.0)},
+        {"rope_sigma": _SHARP, "sensor_delay_steps": 0, "dead_time_steps": 0},
+    ),
     "pick_and_place": ("CraneWindPickPlace-v0", {}, {}),
 }
 
@@ -78,10 +97,20 @@ def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]
 
 def main(argv: list[str] | None = None) -> int:
     parser = selection_parser(__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--variants",
+        default=",".join(VARIANTS),
+        help="comma-separated (default all; realistic is always run: the recovery column counts its losses)",
+    )
     args = parser.parse_args(argv)
     seeds = selection_seeds(parser, args)
+    chosen = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in chosen if v not in VARIANTS]
+    if unknown:
+        parser.error(f"--variants: unknown {unknown}; known are {list(VARIANTS)}")
+    variants = [v for v in VARIANTS if v == "realistic" or v in chosen]
     start = time.perf_counter()
-    jobs = [(v, s) for v in VARIANTS for s in seeds]
+    jobs = [(v, s) for v in variants for s in seeds]
     rows = map_episodes(_episode, jobs, args.workers)
     print(f"LQR, seeds {seeds[0]}-{seeds[-1]} ({time.perf_counter() - start:.0f} s)\n")
     lost = {r[1] for r in rows if r[0] == "realistic" and not r[2]}
@@ -90,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         "| median residual oscillation |"
     )
     print("| --- | --- | --- | --- | --- | --- |")
-    for variant in VARIANTS:
+    for variant in variants:
         mine = [r for r in rows if r[0] == variant]
         wins = [r[3] for r in mine if r[2]]
         recovered = sum(r[2] for r in mine if r[1] in lost)

@@ -4,11 +4,14 @@ same results on one or two cores), the written results, the leaderboard and the 
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
+import math
 import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -263,7 +266,16 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
         (
             "lqr_sensors.py",
             ["--seed", "1004"],  # an episode the realistic track loses, so the recovery column counts one
-            ["realistic", "no_noise", "exact_anemometer", "no_delay", "no_noise_no_delay", "pick_and_place"],
+            [
+                "realistic",
+                "no_noise",
+                "exact_anemometer",
+                "no_delay",
+                "no_noise_no_delay",
+                "no_noise_sharp",
+                "exact_sharp",
+                "pick_and_place",
+            ],
         ),
         ("lqr_headroom.py", ["--tracks", "paper"], ["shipped (0.9, 0.8)", "speed 1.0, ramp 0.8"]),
     ],
@@ -289,3 +301,80 @@ def test_the_lqr_design_scripts_report_a_row_per_variant(
             assert won == (successes if lost else 0), line
     refused = subprocess.run([*args, *extra, "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
+
+
+def test_lqr_sensors_runs_the_chosen_variants_beside_realistic() -> None:
+    """``--variants`` runs the named variants and always ``realistic`` (the recovery column counts its
+    losses), in the table's order; an unknown name is refused, naming the option."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "lqr_sensors.py"
+    args = [sys.executable, str(path), "--episodes", "1", "--workers", "1", "--seed", "1004"]
+    res = subprocess.run([*args, "--variants", "exact_sharp"], check=False, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    rows = [x.split(" | ")[0][2:] for x in res.stdout.splitlines() if x.startswith("| ") and "/1 |" in x]
+    assert rows == ["realistic", "exact_sharp"], res.stdout
+    bad = subprocess.run([*args, "--variants", "exact,sharp"], check=False, capture_output=True, text=True)
+    assert bad.returncode == 2 and "--variants" in bad.stderr
+
+
+def _anemometer_bound() -> Any:
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "anemometer_bound.py"
+    spec = importlib.util.spec_from_file_location("anemometer_bound", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["anemometer_bound"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_anemometer_bound_against_a_simulated_ou_process() -> None:
+    """The lag and reading errors equal those of a simulated OU process read through a 10-period mean
+    plus noise, and the Kalman bound lies just below the best linear regression of the wind now on
+    the last 40 readings (an estimate a filter can reach, fitted on one half, scored on the other)."""
+    bound = _anemometer_bound()
+    sigma, tau, window, noise, dt = 2.4, 3.0, 10, 0.5, 0.1
+    errors = bound.anemometer_errors(sigma, tau, window, noise, dt)
+    rng = np.random.default_rng(7)
+    n, decay = 400_000, math.exp(-dt / tau)
+    shocks = rng.standard_normal(n) * sigma * math.sqrt(1 - decay * decay)
+    w = np.empty(n)
+    w[0] = sigma * rng.standard_normal()
+    for i in range(1, n):
+        w[i] = decay * w[i - 1] + shocks[i]
+    mean = np.convolve(w, np.ones(window) / window)[:n][window:]
+    now = w[window:]
+    reading = mean + noise * rng.standard_normal(mean.size)
+    assert np.std(now - mean) == pytest.approx(errors.lag, rel=0.02)
+    assert np.std(now - reading) == pytest.approx(errors.reading, rel=0.02)
+    m = 40
+    past = np.lib.stride_tricks.sliding_window_view(reading, m)  # readings t−m+1 … t
+    target = now[m - 1 :]
+    half = target.size // 2
+    coef, *_ = np.linalg.lstsq(past[:half], target[:half], rcond=None)
+    regression = float(np.std(past[half:] @ coef - target[half:]))
+    assert errors.filtered <= regression * 1.01
+    assert errors.filtered >= regression * 0.95
+    assert errors.filtered < errors.reading
+
+
+def test_anemometer_bound_limits_and_refusals() -> None:
+    """Without averaging and noise the wind now is read exactly; bad arguments are refused."""
+    bound = _anemometer_bound()
+    exact = bound.anemometer_errors(2.0, 3.0, 1, 0.0, 0.1)
+    assert exact.lag == 0.0 and exact.reading == 0.0 and exact.filtered < 1e-4
+    with pytest.raises(ValueError, match="anemometer_errors"):
+        bound.anemometer_errors(2.0, 3.0, 0, 0.5, 0.1)
+    res = subprocess.run(
+        [sys.executable, str(Path(bound.__file__)), "--speeds", "10,20"],
+        check=False,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert sum(line.startswith(("| 10 m/s |", "| 20 m/s |")) for line in res.stdout.splitlines()) == 4
+    bad = subprocess.run(
+        [sys.executable, str(Path(bound.__file__)), "--speeds", "-1"],
+        check=False,
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2 and "--speeds" in bad.stderr
