@@ -19,7 +19,10 @@ Variants (all on ``CraneWindNoisy-v0``, the same seeds, the same tasks, loads an
   above keep the filter as shipped, so they measure the sensors' errors as the shipped filter
   sees them, not what error-free readings could give);
 
-and, for reference, ``pick_and_place``: the same episodes with the true state observed. Beside the
+and, for reference, ``pick_and_place``: the same episodes with the true state observed; and
+``pick_and_place_heading_5``, ``_45``, ``_90``, ``pick_and_place_start_heading``: the true state, but the
+box's heading (``body_x``, which the LQR reads for the box's wind area only) rounded to 5°, 45° or 90°
+of yaw, or held at the start heading as on the noisy track: what the unobserved heading costs. Beside the
 strict metrics (MODEL.md §8), each row counts how many of the episodes that ``realistic`` loses it
 wins: what removing that error would recover. Seeds are selection seeds (1000–1999) by default:
 this is a design tool, it never looks at evaluation seeds.
@@ -41,6 +44,7 @@ import crane_env  # noqa: F401  (registers the tracks)
 from agents.benchmark.cli import map_episodes, selection_parser, selection_seeds
 from agents.benchmark.runner import run_episode
 from agents.lqr import LQRAgent
+from crane_env.envs.contract import OBSERVATION
 from crane_env.envs.sensors import SensorParams
 
 _SILENT = {
@@ -82,13 +86,45 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
         {"rope_sigma": _SHARP, "sensor_delay_steps": 0, "dead_time_steps": 0},
     ),
     "pick_and_place": ("CraneWindPickPlace-v0", {}, {}),
+    "pick_and_place_heading_5": ("CraneWindPickPlace-v0", {}, {}),
+    "pick_and_place_heading_45": ("CraneWindPickPlace-v0", {}, {}),
+    "pick_and_place_heading_90": ("CraneWindPickPlace-v0", {}, {}),
+    "pick_and_place_start_heading": ("CraneWindPickPlace-v0", {}, {}),
 }
+
+#: variant -> the yaw step (deg) its observed heading is rounded to; 0: the start heading throughout
+_HEADING_STEP = {
+    "pick_and_place_heading_5": 5.0,
+    "pick_and_place_heading_45": 45.0,
+    "pick_and_place_heading_90": 90.0,
+    "pick_and_place_start_heading": 0.0,
+}
+
+_BODY_X = OBSERVATION.slice("body_x")
+
+
+class _RoundedHeading(gym.ObservationWrapper):  # type: ignore[type-arg]
+    """The observation with the box's heading ``body_x`` rounded to ``step`` degrees of yaw (0: the
+    start heading, body x along world x): the rest of the true state kept."""
+
+    def __init__(self, env: gym.Env, step: float) -> None:  # type: ignore[type-arg]
+        super().__init__(env)
+        self.yaw_step = math.radians(step)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        out = np.array(observation, copy=True)
+        yaw = math.atan2(float(out[_BODY_X][1]), float(out[_BODY_X][0]))
+        yaw = round(yaw / self.yaw_step) * self.yaw_step if self.yaw_step > 0 else 0.0
+        out[_BODY_X] = (math.cos(yaw), math.sin(yaw), 0.0)
+        return out
 
 
 def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]:
     variant, seed = job
     env_id, env_kwargs, agent_kwargs = VARIANTS[variant]
     env = gym.make(env_id, **env_kwargs)
+    if variant in _HEADING_STEP:
+        env = _RoundedHeading(env, _HEADING_STEP[variant])
     record = run_episode(env, LQRAgent(**agent_kwargs), seed, track=variant, agent_name="lqr")
     env.close()
     m = record.metrics

@@ -275,6 +275,10 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
                 "no_noise_sharp",
                 "exact_sharp",
                 "pick_and_place",
+                "pick_and_place_heading_5",
+                "pick_and_place_heading_45",
+                "pick_and_place_heading_90",
+                "pick_and_place_start_heading",
             ],
         ),
         ("lqr_headroom.py", ["--tracks", "paper"], ["shipped (0.9, 0.8)", "speed 1.0, ramp 0.8"]),
@@ -378,3 +382,37 @@ def test_anemometer_bound_limits_and_refusals() -> None:
         text=True,
     )
     assert bad.returncode == 2 and "--speeds" in bad.stderr
+
+
+def test_lqr_sensors_rounds_only_the_heading() -> None:
+    """The heading variants change the observation's ``body_x`` alone: its yaw rounded to the step (0:
+    the start heading), every other entry the true state's, on a box that turns in strong wind."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401
+    from crane_env.envs.contract import OBSERVATION
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "lqr_sensors.py"
+    spec = importlib.util.spec_from_file_location("lqr_sensors", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    body_x = OBSERVATION.slice("body_x")
+    for step in (45.0, 0.0):
+        true_env = gym.make("CraneWindPickPlace-v0")
+        rounded = module._RoundedHeading(gym.make("CraneWindPickPlace-v0"), step)
+        obs_true, _ = true_env.reset(seed=1005)
+        obs, _ = rounded.reset(seed=1005)
+        yaws = []
+        for _ in range(300):
+            action = np.array([0.3, 0.0, 0.0, 0.0])
+            obs_true, *_ = true_env.step(action)
+            obs, *_ = rounded.step(action)
+            rest = np.ones(obs.size, dtype=bool)
+            rest[body_x] = False
+            assert np.array_equal(obs[rest], obs_true[rest])
+            yaw = math.degrees(math.atan2(obs[body_x][1], obs[body_x][0]))
+            assert obs[body_x][2] == 0.0
+            assert (yaw == 0.0) if step == 0.0 else (abs(yaw / step - round(yaw / step)) < 1e-9)
+            yaws.append(math.degrees(math.atan2(obs_true[body_x][1], obs_true[body_x][0])))
+        assert np.ptp(yaws) > 1.0  # the true heading did move
