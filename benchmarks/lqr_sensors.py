@@ -119,7 +119,7 @@ class _RoundedHeading(gym.ObservationWrapper):  # type: ignore[type-arg]
         return out
 
 
-def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]:
+def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float, float]:
     variant, seed = job
     env_id, env_kwargs, agent_kwargs = VARIANTS[variant]
     env = gym.make(env_id, **env_kwargs)
@@ -128,7 +128,15 @@ def _episode(job: tuple[str, int]) -> tuple[str, int, bool, float, float, float]
     record = run_episode(env, LQRAgent(**agent_kwargs), seed, track=variant, agent_name="lqr")
     env.close()
     m = record.metrics
-    return variant, seed, bool(m.success), m.settle_excess, m.final_error, m.residual_amplitude
+    return (
+        variant,
+        seed,
+        bool(m.success),
+        m.settle_excess,
+        m.final_error,
+        m.residual_amplitude,
+        record.wind_speed,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,6 +171,13 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {variant} | {len(wins)}/{len(mine)} | {recovered}/{len(lost)} | {excess} "
             f"| {np.median([r[4] for r in mine]):.3f} m | {np.median([r[5] for r in mine]):.3f} m |"
+        )
+    # where the realistic track's losses are: their episodes' mean wind speed U (m/s)
+    speeds = sorted(r[6] for r in rows if r[0] == "realistic" and not r[2])
+    if speeds:
+        print(
+            f"\nrealistic's {len(speeds)} lost: mean wind speed U {speeds[0]:.1f}–{speeds[-1]:.1f} m/s, "
+            f"median {np.median(speeds):.1f} m/s"
         )
     return 0 if all(math.isfinite(r[4]) for r in rows) else 1
 

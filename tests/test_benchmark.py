@@ -303,6 +303,8 @@ def test_the_lqr_design_scripts_report_a_row_per_variant(
             (successes, _), (won, lost) = (map(int, f) for f in re.findall(r"\| (\d+)/(\d+) ", line)[:2])
             assert lost == realistic_lost and won <= lost, line
             assert won == (successes if lost else 0), line
+    if script == "lqr_sensors.py":  # seed 1004 is lost on the realistic track: its wind is reported
+        assert re.search(r"realistic's 1 lost: mean wind speed U (\d+\.\d)–\1 m/s", res.stdout), res.stdout
     refused = subprocess.run([*args, *extra, "--seed", "5"], check=False, capture_output=True, text=True)
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
 
