@@ -252,6 +252,10 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
       trained model still applies. The reward and the observation were kept: the previous action the
       action-change term compares with is observed since the tracks version, and the generalists'
       reference (the LQR) has integral action on C's position against a steady error.
+    * v0, strict arithmetic (2026-12-17): the physics core is compiled without fast-math. Trajectories
+      change at rounding level (at most 2e-14 m in C on the noisy episodes checked), and the same seed
+      now gives the same bits from a fresh compile, from numba's cache and on CPUs without FMA; the
+      spaces, the dynamics and the reward are unchanged, so trained models still apply.
     """
 
     # gymnasium declares metadata as a plain attribute, not a ClassVar

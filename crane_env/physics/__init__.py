@@ -10,6 +10,12 @@ aerodynamics → dynamics → integrators):
 * :mod:`.aerodynamics` — effective area and drag;
 * :mod:`.dynamics` — the Newton–Euler right-hand side of the load, tension, energy;
 * :mod:`.integrators` — fixed-step RK4 (numba) and adaptive DOP853 (scipy) over that one RHS.
+
+No ``fastmath`` anywhere in the core (nor in the task kernel above it): with LLVM free to fuse
+multiplies and adds, a fresh compile and numba's cached code gave trajectories 1e-15 m apart, and so
+would CPUs with and without FMA. Strict IEEE arithmetic gives the same bits from both, and from a
+build for a generic x86-64 CPU (``tests/test_reproducibility.py``), for a few per cent of the
+kernel's speed (README, Environment speed).
 """
 
 from .params import JOINT_NAMES, CraneParams, LoadParams, pack_model

@@ -18,7 +18,7 @@ from .params import M_CD, M_FIXED_AREA, M_LEN_A, M_LEN_B, M_LEN_C, M_RELATIVE, M
 __all__ = ["drag", "drag_force", "effective_area", "projected_area"]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def projected_area(
     rot: tuple[float, float, float, float, float, float, float, float, float],
     ux: float,
@@ -37,14 +37,14 @@ def projected_area(
     return a * b * abs(dz) + a * c * abs(dy) + b * c * abs(dx)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def effective_area(rot: np.ndarray, ux: float, uy: float, uz: float, a: float, b: float, c: float) -> float:
     """:func:`projected_area` for a 3×3 rotation matrix."""
     r = (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2], rot[2, 0], rot[2, 1], rot[2, 2])
     return projected_area(r, ux, uy, uz, a, b, c)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def drag(
     rot: tuple[float, float, float, float, float, float, float, float, float],
     wx: float,
@@ -81,7 +81,7 @@ def drag(
     return k * vx, k * vy, k * vz, area
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def drag_force(
     rot: np.ndarray,
     wind: np.ndarray,

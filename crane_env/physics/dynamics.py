@@ -112,13 +112,13 @@ MAX_MODEL_SWAY = math.radians(85.0)
 _SIN2_MAX_SWAY = math.sin(MAX_MODEL_SWAY) ** 2
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def sway_margin(y: np.ndarray, rho: float) -> float:
     """``ρ²·sin²(MAX_MODEL_SWAY) − ξ² − η²`` (m²): positive while the rope is inside the model's range."""
     return rho * rho * _SIN2_MAX_SWAY - y[Y_CABLE] * y[Y_CABLE] - y[Y_CABLE + 1] * y[Y_CABLE + 1]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, float, float, float, float]:
     """Cable vector s = P − Ω and its rate from the minimal coordinates (NaN once |(ξ, η)| >= ρ)."""
     xi, eta = y[Y_CABLE], y[Y_CABLE + 1]
@@ -132,7 +132,7 @@ def cable_vector(y: np.ndarray, rho: float, drho: float) -> tuple[float, float, 
     return xi, eta, zeta, dxi, deta, dzeta
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _body_inverse_inertia(model: np.ndarray) -> tuple[float, float, float]:
     m, a, b, c = model[M_MASS], model[M_LEN_A], model[M_LEN_B], model[M_LEN_C]
     k = 12.0 / m
@@ -143,7 +143,7 @@ Vec3 = tuple[float, float, float]
 Rot = tuple[float, float, float, float, float, float, float, float, float]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _body_diag_apply(rot: Rot, jx: float, jy: float, jz: float, vx: float, vy: float, vz: float) -> Vec3:
     """R·diag(jx, jy, jz)·Rᵀ·v: a body-diagonal tensor applied in the world frame (rot row by row)."""
     bx = (rot[0] * vx + rot[3] * vy + rot[6] * vz) * jx
@@ -156,12 +156,12 @@ def _body_diag_apply(rot: Rot, jx: float, jy: float, jz: float, vx: float, vy: f
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _cross(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> Vec3:
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def rhs(
     tau: float,
     y: np.ndarray,
@@ -249,10 +249,10 @@ def rhs(
 # The fixed-step integrators take the RHS inlined at numba-IR level: a call to a function this size
 # is not inlined by LLVM, and the call itself (exploded array arguments, no cross-call optimisation)
 # cost a third of an integrator step. The same Python function, so still one formula.
-rhs_inline = njit(inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz"})(rhs.py_func)
+rhs_inline = njit(inline="always", error_model="numpy")(rhs.py_func)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out: np.ndarray) -> None:
     """Positions, velocities, Bryant angles and sway of the load for state ``y`` and joints ``(q, qd)``,
     with the cable vector, its rate and the rotation matrix they came from (so callers need not
@@ -283,7 +283,7 @@ def observe(y: np.ndarray, q: np.ndarray, qd: np.ndarray, model: np.ndarray, out
     out[OBS_SWAY] = math.acos(min(1.0, max(-1.0, -sz / q[3])))
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def mechanical_energy(y: np.ndarray, obs: np.ndarray, model: np.ndarray) -> float:
     """Kinetic plus potential energy of the load (J), potential measured from the ground (z = 0).
 

@@ -69,7 +69,7 @@ SCHEME_RK4 = 0
 SCHEME_DP5 = 1
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def plan_joint_trajectory(
     q_start: np.ndarray,
     qd_start: np.ndarray,
@@ -103,7 +103,7 @@ def plan_joint_trajectory(
     return q, qd, qdd
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def rk4_period(
     y: np.ndarray,
     q0: np.ndarray,
@@ -200,7 +200,7 @@ _EVENT_RTOL = 1e-6
 _EVENT_MAX_ITER = 60
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _trial_step(
     scheme: int,
     y0: np.ndarray,
@@ -262,7 +262,7 @@ def _trial_step(
     return aux[AUX_TENSION]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _undo_step(scheme: int, y: np.ndarray, h: float, k: np.ndarray) -> None:
     """Take ``y`` back over the step of length ``h`` that just ended there, from its stages in ``k``.
 
@@ -286,7 +286,7 @@ def _undo_step(scheme: int, y: np.ndarray, h: float, k: np.ndarray) -> None:
         y[i] -= d[i]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def _locate_slack(
     scheme: int,
     y: np.ndarray,
@@ -362,7 +362,7 @@ def _locate_slack(
     return tau0 + s_fail
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def dp5_period(
     y: np.ndarray,
     q0: np.ndarray,
@@ -454,7 +454,7 @@ def dp5_period(
     return FAIL_NONE
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def dp5_slack_event(
     y: np.ndarray,
     t_end: float,
@@ -483,7 +483,7 @@ def dp5_slack_event(
     return _locate_slack(SCHEME_DP5, y, t_end - h, h, q0, qd0, qdd, wind, model, k, aux)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def rk4_slack_event(
     y: np.ndarray,
     t_end: float,
@@ -502,7 +502,7 @@ def rk4_slack_event(
     return _locate_slack(SCHEME_RK4, y, t_end - h, h, q0, qd0, qdd, wind, model, k, aux)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def rollout_fixed(
     y0: np.ndarray,
     q: np.ndarray,
@@ -717,7 +717,7 @@ def _solution(
     return AccurateSolution(times, np.array(out_y).reshape(-1, STATE_SIZE), periods, code, t_fail, n_rhs)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def evaluate_samples(
     times: np.ndarray,
     states: np.ndarray,

@@ -15,7 +15,7 @@ from numba import njit
 __all__ = ["tip_kinematics", "tip_position", "tip_state"]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def tip_state(
     phi: float,
     r: float,
@@ -59,7 +59,7 @@ def tip_state(
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def tip_kinematics(
     q: np.ndarray,
     qd: np.ndarray,

@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def quat_rotation(
     qw: float, qx: float, qy: float, qz: float
 ) -> tuple[float, float, float, float, float, float, float, float, float]:
@@ -44,7 +44,7 @@ def quat_rotation(
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
     """Write the body-to-world rotation matrix of quaternion ``q`` (normalised here) into ``out`` (3×3)."""
     r = quat_rotation(q[0], q[1], q[2], q[3])
@@ -53,7 +53,7 @@ def quat_to_matrix(q: np.ndarray, out: np.ndarray) -> None:
             out[i, j] = r[3 * i + j]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def quat_derivative(q: np.ndarray, omega_world: np.ndarray, out: np.ndarray) -> None:
     """``q̇ = ½·(0, ω)⊗q`` for the world-frame angular velocity ω (rad/s); writes 4 values into ``out``."""
     wx, wy, wz = omega_world[0], omega_world[1], omega_world[2]
@@ -63,7 +63,7 @@ def quat_derivative(q: np.ndarray, omega_world: np.ndarray, out: np.ndarray) -> 
     out[3] = 0.5 * (wx * q[2] - wy * q[1] + wz * q[0])
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def bryant_angles(
     rot: tuple[float, float, float, float, float, float, float, float, float],
 ) -> tuple[float, float, float]:
@@ -72,7 +72,7 @@ def bryant_angles(
     return math.atan2(-rot[5], rot[8]), theta, math.atan2(-rot[1], rot[0])
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, error_model="numpy")
 def matrix_to_bryant(r: np.ndarray, out: np.ndarray) -> None:
     """:func:`bryant_angles` of a 3×3 matrix, written into ``out``."""
     angles = bryant_angles((r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2], r[2, 0], r[2, 1], r[2, 2]))
