@@ -48,7 +48,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "clock_1.1_start_heading": {"clock_rate": 1.1, "heading_filter": False},
     # the noisy track's filter and the strong-wind design, tried against its losses in wind: the
     # unexplained force's random walk slower or faster (shipped 0.05 m/s² per period), the storm
-    # weights stiffer (c 0.05/u 0.6: the shipped storm weights since 2026-12-17, fourth session, so now
+    # weights stiffer (c 0.05/u 0.6: the shipped storm weights since 2026-12-17, sixth session, so now
     # the same as ``lqr``), and the storm weights from a lower mean drag on (shipped 0.05–0.25 m/s²)
     "drift_0.025": {"process_noise": (0.01, 0.01, 0.025)},
     "drift_0.1": {"process_noise": (0.01, 0.01, 0.1)},
@@ -57,7 +57,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 # the strong-wind weights on ``lqr_fast`` (the reference of the shipped schedules), each named by the
 # fields that differ from the calm design: the candidates the storm weights were re-chosen from
-# (2026-12-17, fourth session; c 0.08/u 0.4 is the design before)
+# (2026-12-17, sixth session; c 0.08/u 0.4 is the design before)
 for _fields in (
     {"c": 0.08, "u": 0.4},
     {"c": 0.08, "u": 0.4, "c_rate": 0.3},
