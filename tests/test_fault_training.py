@@ -12,16 +12,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from inprocess import run_main
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--n-envs", "2", "--seed", "1", "--eval-episodes", "1", "--no-progress"]
 
 
 def _train(*args: str, wrapper: str | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python -m agents.learning.training ARGS`` (or the script ``wrapper`` around agents.learning.training.main)."""
-    head = ["-c", wrapper] if wrapper else ["-m", "agents.learning.training"]
+    """``python -m agents.learning.training ARGS``, run as ``main(ARGS)`` in this process (tests/inprocess.py:
+    the same files, messages and exit status, without a fresh interpreter's imports); with a ``wrapper``
+    (a script around agents.learning.training.main that kills itself), in a subprocess."""
+    if wrapper is None:
+        from agents.learning.training import main
+
+        return run_main(main, [*args, *SMALL], cwd=ROOT)
     return subprocess.run(
-        [sys.executable, *head, *args, *SMALL],
+        [sys.executable, "-c", wrapper, *args, *SMALL],
         check=False,
         cwd=ROOT,
         capture_output=True,

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from inprocess import run_main
 
 import agents
 from crane_env.envs.contract import OBSERVATION
@@ -28,8 +29,17 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python -m agents.learning.training ARGS`` (the Ctrl-C test goes through train.py, the thin CLI)."""
+def _run(*args: str) -> subprocess.CompletedProcess:
+    """``python -m agents.learning.training ARGS``, run as ``main(ARGS)`` in this process (tests/inprocess.py:
+    the same code, files and messages, without a fresh interpreter's imports); the Ctrl-C test starts
+    train.py, the thin CLI, and the reproducibility test a second interpreter."""
+    from agents.learning.training import main
+
+    return run_main(main, [*args, "--no-progress"], cwd=ROOT)
+
+
+def _run_subprocess(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.learning.training ARGS`` in a fresh interpreter."""
     return subprocess.run(
         [sys.executable, "-m", "agents.learning.training", *args, "--no-progress"],
         check=False,
@@ -91,10 +101,12 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
 
 
 def test_same_seed_same_model(tmp_path: Path) -> None:
+    """One run in a fresh interpreter, one in this process (after whatever ran here before): the seed
+    alone decides the model."""
     runs = []
-    for k in range(2):
+    for k, run in enumerate((_run_subprocess, _run)):
         out = tmp_path / f"r{k}"
-        res = _run(
+        res = run(
             "--algo",
             "ppo",
             "--timesteps",
@@ -528,9 +540,10 @@ def test_training_and_sweep_reach_nothing_outside_the_package() -> None:
 
 def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_clock(tmp_path: Path) -> None:
     out = tmp_path / "plain"
+    # --eval-freq 64: an evaluation at 128 steps, inside the first rollout (also within 6 s when loaded)
     res = _run(
         "--algo", "ppo", "--config", "ppo_plain.yml", "--n-envs", "2", "--timesteps", "100000000",
-        "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "256", "--eval-episodes", "1",
+        "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "64", "--eval-episodes", "1",
         "--override", '{"n_steps": 128, "batch_size": 64}',
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
