@@ -4,14 +4,13 @@ training wrapper, its evaluation agent, and how train.py and ``load_agent`` carr
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from inprocess import run_main, script_main
 
 import agents
 import crane_env  # noqa: F401  (registers the tracks)
@@ -266,10 +265,8 @@ def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -
     # experiments/schedule_rates.py reads the schedule's first decisions per track, on selection seeds only
     # (tested here: it needs a trained schedule)
     script = Path(__file__).resolve().parents[1] / "experiments" / "schedule_rates.py"
-    res = subprocess.run(
-        [sys.executable, str(script), str(out), "--episodes", "3", "--seed", "1500"],
-        check=False, capture_output=True, text=True,
-    )  # fmt: skip
+    schedule_rates = script_main(script)  # run as `python script ARGS` would, in this process
+    res = run_main(schedule_rates, [str(out), "--episodes", "3", "--seed", "1500"])
     assert res.returncode == 0, res.stderr[-2000:]
     rows = [line.split(" | ") for line in res.stdout.splitlines() if line.startswith(f"| {out} |")]
     assert [r[1] for r in rows] == ["paper", "pick_and_place", "noisy", "storm"]
@@ -280,9 +277,7 @@ def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -
     low, high = (float(x) for x in rows[0][5].strip(" |").split("–"))
     assert low - 5e-4 <= first <= high + 5e-4
     for bad in (["lqr", "--episodes", "1"], [str(out), "--episodes", "1", "--seed", "3"]):
-        refused = subprocess.run(
-            [sys.executable, str(script), *bad], check=False, capture_output=True, text=True
-        )
+        refused = run_main(schedule_rates, bad)
         assert refused.returncode == 2, refused.stderr
 
     (ref,) = reference_returns(out, "lqr_fast")

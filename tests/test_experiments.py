@@ -13,8 +13,15 @@ from typing import Any
 
 import numpy as np
 import pytest
+from inprocess import run_main, script_main
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def _script(path: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """``python path ARGS``, run as the script's ``main(ARGS)`` in this process (tests/inprocess.py): the
+    same table on stdout and the same exit status, without a fresh interpreter's imports."""
+    return run_main(script_main(path), args)
 
 
 def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
@@ -22,13 +29,8 @@ def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
     strict metrics, the noisy-track filter's error (a number there, none on a true-state track), the
     box's tilt and the mean env return; evaluation seeds are refused."""
     script = EXPERIMENTS / "lqr_variants.py"
-    args = [sys.executable, str(script), "--episodes", "1", "--seed", "1001", "--workers", "1"]
-    res = subprocess.run(
-        [*args, "--tracks", "pick_and_place,noisy", "--variants", "lqr"],
-        check=False,
-        capture_output=True,
-        text=True,
-    )
+    args = ["--episodes", "1", "--seed", "1001", "--workers", "1"]
+    res = _script(script, *args, "--tracks", "pick_and_place,noisy", "--variants", "lqr")
     assert res.returncode == 0, res.stderr[-2000:]
     rows = {line.split(" | ")[0].strip("| "): line for line in res.stdout.splitlines() if "| lqr |" in line}
     assert set(rows) == {"pick_and_place", "noisy"}
@@ -36,7 +38,7 @@ def test_the_lqr_variants_script_reports_the_filter_and_the_rocking() -> None:
     assert rows["pick_and_place"].split(" | ")[6] == "– / –"  # no filter on the true state
     assert "°" in rows["noisy"].split(" | ")[7]
     assert re.fullmatch(r"-\d+ \|", rows["noisy"].split(" | ")[8])  # the mean env return
-    refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
+    refused = _script(script, *args[:-4], "--seed", "5")
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
 
 
@@ -65,10 +67,8 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
     """experiments/clock_headroom.py runs the LQR at each rate on selection seeds; the oracle's mean
     schedule reward is at least every constant rate's, and its rates count the episodes."""
     script = EXPERIMENTS / "clock_headroom.py"
-    args = [sys.executable, str(script), "--episodes", "2", "--seed", "1001", "--workers", "1"]
-    res = subprocess.run(
-        [*args, "--tracks", "paper", "--rates", "1.0,1.3"], check=False, capture_output=True, text=True
-    )
+    args = ["--episodes", "2", "--seed", "1001", "--workers", "1"]
+    res = _script(script, *args, "--tracks", "paper", "--rates", "1.0,1.3")
     assert res.returncode == 0, res.stderr[-2000:]
     row = next(line for line in res.stdout.splitlines() if line.startswith("| paper |"))
     cells = [c.strip() for c in row.strip("|").split(" | ")]
@@ -77,9 +77,9 @@ def test_the_clock_headroom_script_reports_every_rate_and_the_oracle() -> None:
     assert rewards[2] >= max(rewards[:2]), rewards
     counts = re.fullmatch(r"1: (\d), 1\.3: (\d)", cells[4])
     assert counts is not None and int(counts[1]) + int(counts[2]) == 2, cells[4]
-    bad = subprocess.run([*args, "--rates", "1.0,3"], check=False, capture_output=True, text=True)
+    bad = _script(script, *args, "--rates", "1.0,3")
     assert bad.returncode == 2 and "--rates" in bad.stderr
-    refused = subprocess.run([*args[:-4], "--seed", "5"], check=False, capture_output=True, text=True)
+    refused = _script(script, *args[:-4], "--seed", "5")
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
 
 
@@ -114,8 +114,8 @@ def test_the_lqr_design_scripts_report_a_row_per_variant(
     variant with its success count (lqr_sensors.py also its wins among the realistic track's losses),
     and refuse evaluation seeds."""
     path = EXPERIMENTS / script
-    args = [sys.executable, str(path), "--episodes", "1", "--workers", "1"]
-    res = subprocess.run([*args, "--seed", "1001", *extra], check=False, capture_output=True, text=True)
+    args = ["--episodes", "1", "--workers", "1"]
+    res = _script(path, *args, "--seed", "1001", *extra)
     assert res.returncode == 0, res.stderr[-2000:]
     realistic_lost = 1 - int("| realistic | 1/1 " in res.stdout)
     for name in rows:
@@ -128,7 +128,7 @@ def test_the_lqr_design_scripts_report_a_row_per_variant(
             assert won == (successes if lost else 0), line
     if script == "lqr_sensors.py":  # seed 1004 is lost on the realistic track: its wind is reported
         assert re.search(r"realistic's 1 lost: mean wind speed U (\d+\.\d)–\1 m/s", res.stdout), res.stdout
-    refused = subprocess.run([*args, *extra, "--seed", "5"], check=False, capture_output=True, text=True)
+    refused = _script(path, *args, *extra, "--seed", "5")
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
 
 
@@ -136,12 +136,12 @@ def test_lqr_sensors_runs_the_chosen_variants_beside_realistic() -> None:
     """``--variants`` runs the named variants and always ``realistic`` (the recovery column counts its
     losses), in the table's order; an unknown name is refused, naming the option."""
     path = EXPERIMENTS / "lqr_sensors.py"
-    args = [sys.executable, str(path), "--episodes", "1", "--workers", "1", "--seed", "1004"]
-    res = subprocess.run([*args, "--variants", "exact_sharp"], check=False, capture_output=True, text=True)
+    args = ["--episodes", "1", "--workers", "1", "--seed", "1004"]
+    res = _script(path, *args, "--variants", "exact_sharp")
     assert res.returncode == 0, res.stderr[-2000:]
     rows = [x.split(" | ")[0][2:] for x in res.stdout.splitlines() if x.startswith("| ") and "/1 |" in x]
     assert rows == ["realistic", "exact_sharp"], res.stdout
-    bad = subprocess.run([*args, "--variants", "exact,sharp"], check=False, capture_output=True, text=True)
+    bad = _script(path, *args, "--variants", "exact,sharp")
     assert bad.returncode == 2 and "--variants" in bad.stderr
 
 
@@ -192,20 +192,10 @@ def test_anemometer_bound_limits_and_refusals() -> None:
     assert exact.lag == 0.0 and exact.reading == 0.0 and exact.filtered < 1e-4
     with pytest.raises(ValueError, match="anemometer_errors"):
         bound.anemometer_errors(2.0, 3.0, 0, 0.5, 0.1)
-    res = subprocess.run(
-        [sys.executable, str(Path(bound.__file__)), "--speeds", "10,20"],
-        check=False,
-        capture_output=True,
-        text=True,
-    )
+    res = _script(Path(bound.__file__), "--speeds", "10,20")
     assert res.returncode == 0, res.stderr[-2000:]
     assert sum(line.startswith(("| 10 m/s |", "| 20 m/s |")) for line in res.stdout.splitlines()) == 4
-    bad = subprocess.run(
-        [sys.executable, str(Path(bound.__file__)), "--speeds", "-1"],
-        check=False,
-        capture_output=True,
-        text=True,
-    )
+    bad = _script(Path(bound.__file__), "--speeds", "-1")
     assert bad.returncode == 2 and "--speeds" in bad.stderr
 
 
