@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import run_main
 
 from agents.benchmark import (
     EVALUATION_SEEDS,
@@ -160,11 +159,9 @@ def test_the_command_line_end_to_end(tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text(f"{LEADERBOARD_BEGIN}\n{LEADERBOARD_END}\n")
     out = tmp_path / "bench"
-    res = subprocess.run(
+    res = run_main(  # `python -m agents.benchmark ARGS` is main(ARGS): run here (tests/inprocess.py)
+        main,
         [
-            sys.executable,
-            "-m",
-            "agents.benchmark",
             "--tracks",
             "paper,storm",
             "--agents",
@@ -181,9 +178,6 @@ def test_the_command_line_end_to_end(tmp_path: Path) -> None:
             "--figures",
             str(tmp_path / "figs"),
         ],
-        capture_output=True,
-        text=True,
-        check=False,
     )
     assert res.returncode == 0, res.stderr[-2000:]
     for name in ("results.csv", "summary.json", "summary.md", "leaderboard.md", "paper.png", "storm.png"):

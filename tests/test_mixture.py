@@ -5,14 +5,13 @@ short generalist run is in test_train.py)."""
 from __future__ import annotations
 
 import copy
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from inprocess import argv_main, run_main
 
 import crane_env  # noqa: F401  (registers the ids)
 from agents.learning import training
@@ -265,13 +264,17 @@ def test_rl_zoo3_trains_every_block_with_its_hyperparameters(tmp_path: Path, pat
     steps, extra, action_shape = ZOO_RUNS[(path, env)]
     algo = "sac" if path.name.startswith("sac") else "ppo"
     overrides = {"n_envs": 2, **extra}
-    res = subprocess.run(
+    from rl_zoo3.train import train
+
+    # `python -m rl_zoo3.train ARGS` runs train() on sys.argv: run here, in this process (tests/inprocess.py)
+    res = run_main(
+        argv_main(train, "rl_zoo3.train"),
         [
-            sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env, "--gym-packages", "crane_env",
+            "--algo", algo, "--env", env, "--gym-packages", "crane_env",
             "--conf-file", str(path), "-n", str(steps), "--seed", "3", "--eval-freq", "-1",
             "--vec-env", "dummy", "-f", str(tmp_path), "--hyperparams", *(f"{k}:{v}" for k, v in overrides.items()),
         ],
-        check=False, cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        cwd=tmp_path,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     (run,) = (tmp_path / algo).glob(f"{env}_*")
