@@ -102,7 +102,7 @@ def _finished_trials(experiment: Path) -> list[Path]:
     return [p.parent for p in experiment.glob("run_trial_*/result.json") if p.stat().st_size > 0]
 
 
-def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
+def test_smoke_sweep_interrupted_then_resumed(capsys, tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     experiment = out / "smoke"
     proc = _sweep(out)
@@ -116,9 +116,9 @@ def test_smoke_sweep_interrupted_then_resumed(tmp_path: Path) -> None:
     assert proc.returncode != 0, log[-3000:]  # the sweep is not complete
     stamp = (first[0] / "run" / "run.json").stat().st_mtime_ns
 
-    # without --resume an existing experiment is refused
-    refused = _sweep(out)
-    assert refused.wait(timeout=300) == 2 and "--resume" in refused.communicate()[0]
+    # without --resume an existing experiment is refused (a usage error: main(argv) here, as in
+    # _usage_error, rather than a third interpreter importing Ray)
+    assert "--resume" in _usage_error(capsys, ["--config", str(SMOKE), "--out", str(out)])
 
     resumed = _sweep(out, "--resume")
     log, _ = resumed.communicate(timeout=600)
