@@ -27,39 +27,36 @@ import pytest
 #: together on one worker, so that the fixture is built once, not once per worker
 SHARED_FIXTURES = ("ppo_run", "sac_run", "reproduction", "records", "wheel")
 
-#: the slowest tests, longest first (seconds, serial run on 2 loaded cores with a cold numba cache);
-#: each a prefix of a node id's file::name, so that all parametrisations match. A name that no longer
-#: exists is harmless: its tests are simply not moved forward.
+#: the slowest tests, longest first; each a prefix of a node id's file::name, so that all
+#: parametrisations match. A name that no longer exists is harmless: its tests are simply not moved
+#: forward. The command lines run in-process (tests/inprocess.py), so what is left slow is what
+#: starts processes: Ray, numba compiles, signals.
 SLOW_FIRST = (
-    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # 154: Ray Tune, two trials, resumed
-    "test_reproducibility.py::",  # 100: two cold numba compiles in subprocesses
-    "test_fault_training.py::test_resume",  # 70 with their training fixture (one worker)
-    "test_clock_schedule.py::test_train_py_trains_a_schedule",  # 76
-    "test_rllib.py::",  # 47: Ray and RLlib
-    "test_experiments.py::test_the_lqr_design_scripts",  # 61
-    "test_sweep.py::test_results_csv_gives_the_reason",  # 45: Ray
-    "test_agents.py::test_replay_reproduces_simulate",  # 44
-    "test_train.py::test_ctrl_c",  # 35
-    "test_paper.py::",  # 30 with the reproduction fixture (one worker)
-    "test_train.py::test_smoke_training",  # 30
-    "test_train.py::test_a_short_generalist_run",  # 31
-    "test_train.py::test_select_checkpoint",  # 26
-    "test_fault_training.py::test_sac_resume",  # 29 with its training fixture
-    "test_fault_training.py::test_sigkill",  # 11 (63 beside the other worker on a loaded machine)
-    "test_mixture.py::test_rl_zoo3_trains",  # 35
-    "test_benchmark.py::test_the_command_line_end_to_end",  # 24
-    "test_train.py::test_same_seed_same_model",  # 23
-    "test_experiments.py::test_the_clock_headroom_script",  # 22
-    "test_train.py::test_evaluations_reuse_the_same_wind",  # 22
+    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # Ray Tune, two trials, resumed
+    "test_reproducibility.py::",  # two cold numba compiles at once, in subprocesses
+    "test_rllib.py::",  # Ray and RLlib in a subprocess
+    "test_clock_schedule.py::test_train_py_trains_a_schedule",
+    "test_sweep.py::test_results_csv_gives_the_reason",  # Ray in a subprocess
+    "test_train.py::test_ctrl_c",  # train.py in a subprocess, SIGINT
+    "test_paper.py::",  # the reproduction fixture (one worker)
     "test_vector_env.py::test_thread_counts",  # a child process, three thread settings
-    "test_experiments.py::test_lqr_sensors_runs_the_chosen",  # 17
-    "test_experiments.py::test_the_lqr_variants_script",  # 16
-    "test_train.py::test_residual_run",  # 14
-    "test_env.py::test_subproc_vec_env_works",  # 14
-    "test_clock_schedule.py::",  # 30 in the rest
-    "test_fault_training.py::",  # 15 in the rest
+    "test_fault_training.py::test_sigkill",  # a subprocess, killed mid-save
+    "test_train.py::test_same_seed_same_model",  # one of its two runs in a subprocess
+    "test_agents.py::test_replay_reproduces_simulate",
+    "test_fault_training.py::test_resume",  # with their training fixture (one worker)
+    "test_train.py::test_select_checkpoint",
+    "test_experiments.py::test_the_lqr_design_scripts",
+    "test_train.py::test_the_installed_package",  # the wheel fixture, two subprocesses
+    "test_fault_training.py::test_sac_resume",  # with its training fixture
+    "test_integrators.py::test_t_reached",
+    "test_env.py::test_subproc_vec_env_works",
+    "test_mixture.py::test_rl_zoo3_trains",
+    "test_train.py::",
+    "test_clock_schedule.py::",
+    "test_experiments.py::",
+    "test_fault_training.py::",
     "test_benchmark.py::",
-    "test_classical.py::",  # 40 in all
+    "test_classical.py::",
 )
 
 
