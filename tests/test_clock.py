@@ -115,10 +115,13 @@ class _Fixed:
 
 
 def test_a_clocked_residual_agent_is_the_lqr_on_the_clock_it_sets() -> None:
-    """A policy giving (0, 0, 0, 0, 0.2) with clock 0.5 drives the LQR at 1.1: bitwise the LQR built
-    with clock_rate=1.1."""
-    assert clock_rate_of(np.array([0, 0, 0, 0, 0.2]), 0.5) == pytest.approx(1.1)
-    assert clock_rate_of(np.array([0, 0, 0, 0, 7.0]), 0.5) == 1.5  # clipped to [-1, 1] first
+    """A policy giving (0, 0, 0, 0, 0.2) with clock 0.5 drives the LQR (its own rate 1) at 1.1: bitwise
+    the LQR built with clock_rate=1.1. The rate is the reference's own plus clock · a₅."""
+    assert clock_rate_of(np.array([0, 0, 0, 0, 0.2]), 0.5, 1.0) == pytest.approx(1.1)
+    assert clock_rate_of(np.array([0, 0, 0, 0, 7.0]), 0.5, 1.0) == 1.5  # clipped to [-1, 1] first
+    assert clock_rate_of(np.array([0, 0, 0, 0, -0.4]), 0.5, 1.1) == pytest.approx(0.9)
+    batch = clock_rate_of(np.array([[0, 0, 0, 0, 0.2], [0, 0, 0, 0, -2.0]]), 0.3, 1.1)
+    np.testing.assert_allclose(batch, [1.16, 0.8])
     env = gym.make("CraneWindPickPlace-v0")
     clocked = ResidualAgent(LQRAgent(), _Fixed(np.array([0, 0, 0, 0, 0.2])), 0.1, name="clocked", clock=0.5)
     plain = LQRAgent(LQRConfig(clock_rate=1.0 + 0.5 * float(np.float32(0.2))))
@@ -140,6 +143,9 @@ def test_a_clocked_residual_refuses_a_reference_without_a_clock_and_a_bad_author
     for bad in (-0.1, 1.0, float("nan")):
         with pytest.raises(ValueError, match="clock"):
             ResidualAgent(LQRAgent(), _Fixed(np.zeros(5)), 0.1, name="x", clock=bad)
+    slow = LQRAgent(LQRConfig(clock_rate=0.5))
+    with pytest.raises(ValueError, match="stop or reverse"):  # 0.5 − 0.6 < 0: a₅ = −1 would run it backwards
+        ResidualAgent(slow, _Fixed(np.zeros(5)), 0.1, name="x", clock=0.6)
 
 
 def test_the_clocked_training_wrapper_has_a_fifth_action_and_sets_each_references_clock() -> None:
@@ -160,6 +166,10 @@ def test_the_clocked_training_wrapper_has_a_fifth_action_and_sets_each_reference
     python.reset()
     python.step(actions)
     np.testing.assert_allclose(python.clock_rates, [1.2, 0.7], rtol=1e-6)
+    fast = ResidualVecEnv(DummyVecEnv([make] * 2), "lqr_fast", 0.1, clock=0.3)  # its own rate is 1.1
+    fast.reset()
+    fast.step(actions)
+    np.testing.assert_allclose(fast.clock_rates, [1.1 + 0.3 * 0.4, 1.1 - 0.3 * 0.6], rtol=1e-6)
     with pytest.raises(ValueError, match="clock"):
         ResidualVecEnv(DummyVecEnv([make]), "zv", 0.1, clock=0.5)
 

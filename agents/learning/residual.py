@@ -6,7 +6,8 @@ excites, holding the load against the wind's push. Tables must say when a contro
 
 A *clocked* residual (``clock > 0``, on a reference with a ``clock_rate``, the LQR) gives the policy
 a fifth action entry ``a₅`` that sets how fast the reference's plan runs this step,
-``clock_rate = 1 + clock · a₅``: the timing of the move, which a correction of the joint commands
+``clock_rate = base + clock · a₅`` (``base`` the reference's own rate: 1.1 for ``lqr_fast``, so the
+untrained policy's ``a₅ = 0`` is the reference itself): the timing of the move, which a correction of the joint commands
 cannot change (the reference's feedback pulls the load back onto its own schedule), becomes the
 policy's to choose.
 """
@@ -25,16 +26,31 @@ from ..base import Agent, check_action
 from ..classical.lqr import LQR_PRESETS
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
 
-__all__ = ["ResidualAgent", "ResidualVecEnv", "clock_rate_of"]
+__all__ = ["ResidualAgent", "ResidualVecEnv", "base_rate_of", "clock_rate_of", "compiled_reference"]
 
 #: The env's action entries (slew, telescope, luff, winch); a clocked policy has one more.
 N_JOINTS = 4
 
 
-def clock_rate_of(action: np.ndarray, clock: float) -> float:
-    """The reference's clock rate for a clocked policy's action (its fifth entry, clipped to [−1, 1]):
-    ``1 + clock · a₅`` (reference steps per control step)."""
-    return 1.0 + clock * float(np.clip(action[N_JOINTS], -1.0, 1.0))
+def clock_rate_of(action: np.ndarray, clock: float, base: float) -> Any:
+    """The reference's clock rate (reference seconds per second) for a clocked policy's action (its
+    fifth entry, clipped to [−1, 1]; the last axis of ``action``, so a batch (N, 5) gives (N,)):
+    ``base + clock · a₅``, ``base`` the reference's own rate."""
+    return base + clock * np.clip(np.asarray(action, dtype=np.float64)[..., N_JOINTS], -1.0, 1.0)
+
+
+def base_rate_of(reference: Any) -> float:
+    """The reference's own clock rate (-): an LQR agent's ``base_clock_rate``, a compiled batch's
+    ``config.clock_rate``."""
+    if hasattr(reference, "base_clock_rate"):
+        return float(reference.base_clock_rate)
+    return float(reference.config.clock_rate)
+
+
+def compiled_reference(reference: str) -> bool:
+    """True if :class:`ResidualVecEnv` runs the reference ``reference`` (a name) as one compiled batch,
+    which reads observations only (so the environments need not build per-env infos)."""
+    return reference in BATCHED_PRESETS
 
 
 def _check_clock(clock: float, reference: Any) -> float:
@@ -43,6 +59,10 @@ def _check_clock(clock: float, reference: Any) -> float:
         raise ValueError(f"clock: expected a number in [0, 1), got {clock!r}")
     if clock > 0 and not hasattr(reference, "clock_rate"):
         raise ValueError(f"clock: the reference {getattr(reference, 'name', reference)!r} has no clock_rate")
+    if clock > 0 and base_rate_of(reference) - clock <= 0.0:
+        raise ValueError(
+            f"clock: {clock} would stop or reverse the reference's clock ({base_rate_of(reference)})"
+        )
     return float(clock)
 
 
@@ -63,7 +83,7 @@ class ResidualVecEnv(VecEnvWrapper):
             compiled batch, :class:`agents.classical.lqr_kernel.BatchedLQR`, the same commands to rounding).
         scale: weight of the policy's action (-).
         clock: 0, or the policy's authority over the reference's clock (-, in [0, 1)): the policy's
-            action then has a fifth entry, and the reference runs at ``1 + clock · a₅`` (module
+            action then has a fifth entry, and the reference runs at ``base + clock · a₅`` (module
             docstring).
         compiled: run an LQR preset as the compiled batch (False: one Python agent per
             sub-environment, as any other reference).
@@ -76,11 +96,14 @@ class ResidualVecEnv(VecEnvWrapper):
             raise ValueError(f"scale: must be > 0, got {scale!r}")
         self.batch: BatchedLQR | None = None
         references: list[Agent] = []
-        if compiled and reference in BATCHED_PRESETS:
+        if compiled and compiled_reference(reference):
             self.batch = BatchedLQR(LQR_PRESETS[BATCHED_PRESETS[reference]], venv.num_envs)
         else:
             references = [classical.make(reference, field="reference") for _ in range(venv.num_envs)]
         self.clock = _check_clock(clock, self.batch if self.batch is not None else references[0])
+        self.base_rate = (
+            base_rate_of(self.batch if self.batch is not None else references[0]) if self.clock else 1.0
+        )
         action_space = None
         if self.clock > 0:
             action_space = spaces.Box(-1.0, 1.0, (N_JOINTS + 1,), dtype=np.float32)
@@ -93,7 +116,8 @@ class ResidualVecEnv(VecEnvWrapper):
     def reset(self) -> np.ndarray:
         self._obs = _array(self.venv.reset())
         self.reset_infos = list(self.venv.reset_infos)  # for the wrappers above
-        self._infos = [_env_info(info) for info in self.reset_infos]
+        if self.batch is None:  # the compiled batch reads observations only: no infos to build
+            self._infos = [_env_info(info) for info in self.reset_infos]
         for ref in self.references:
             ref.reset()
         if self.batch is not None:
@@ -112,12 +136,12 @@ class ResidualVecEnv(VecEnvWrapper):
         actions = np.asarray(actions)
         if self.batch is not None:
             if self.clock > 0:  # before it acts
-                self.batch.set_clock_rate(np.array([clock_rate_of(a, self.clock) for a in actions]))
+                self.batch.set_clock_rate(clock_rate_of(actions, self.clock, self.base_rate))
             ref = self.batch.act(self._obs)
         else:
             if self.clock > 0:
                 for r, a in zip(self.references, actions):
-                    r.clock_rate = clock_rate_of(a, self.clock)  # type: ignore[attr-defined]  # before it acts
+                    r.clock_rate = float(clock_rate_of(a, self.clock, self.base_rate))  # type: ignore[attr-defined]  # before it acts
             ref = np.stack([r.act(o, i) for r, o, i in zip(self.references, self._obs, self._infos)])
         self.venv.step_async(np.clip(ref + self.scale * actions[:, :N_JOINTS], -1.0, 1.0))
 
@@ -125,10 +149,10 @@ class ResidualVecEnv(VecEnvWrapper):
         obs, rewards, dones, infos = self.venv.step_wait()
         obs = _array(obs)
         self.reset_infos = list(self.venv.reset_infos)
-        self._infos = [_env_info(info) for info in infos]
-        for i in np.flatnonzero(dones):  # that sub-environment already started a new episode
-            self._infos[i] = _env_info(self.reset_infos[i])
-            if self.batch is None:
+        if self.batch is None:
+            self._infos = [_env_info(info) for info in infos]
+            for i in np.flatnonzero(dones):  # that sub-environment already started a new episode
+                self._infos[i] = _env_info(self.reset_infos[i])
                 self.references[i].reset()
         if self.batch is not None and np.any(dones):
             self.batch.reset(np.asarray(dones, dtype=bool))
@@ -164,6 +188,7 @@ class ResidualAgent:
     def __init__(self, reference: Agent, policy: Agent, scale: float, name: str, clock: float = 0.0) -> None:
         self.reference, self.policy, self.scale, self.name = reference, policy, float(scale), name
         self.clock = _check_clock(clock, reference)
+        self.base_rate = base_rate_of(reference) if self.clock else 1.0
 
     def reset(self) -> None:
         self.reference.reset()
@@ -172,5 +197,5 @@ class ResidualAgent:
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         correction = self.policy.act(obs, info)
         if self.clock > 0:
-            self.reference.clock_rate = clock_rate_of(correction, self.clock)  # type: ignore[attr-defined]
+            self.reference.clock_rate = float(clock_rate_of(correction, self.clock, self.base_rate))  # type: ignore[attr-defined]
         return check_action(self.reference.act(obs, info) + self.scale * correction[:N_JOINTS])

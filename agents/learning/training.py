@@ -78,6 +78,8 @@ ENV_IDS = (*(t.id for t in TRACKS), "CraneWindMixture-v0")
 RESIDUAL_WRAPPER = "agents.learning.residual.ResidualVecEnv"
 #: rl-zoo3's name for the training-only reward wrapper (``vec_env_wrapper``), see :func:`shaping_of`.
 SHAPING_WRAPPER = "agents.learning.progress_shaping.ProgressShapingVecEnv"
+#: rl-zoo3's name for the training-only settle-time reward (``vec_env_wrapper``), see :func:`settle_of`.
+SETTLE_WRAPPER = "agents.learning.settle_reward.SettleTimeRewardVecEnv"
 #: The training-only callbacks a block's ``callback`` key (rl-zoo3's) may name, with their keyword
 #: arguments; they see the model, not the evaluation.
 CALLBACKS = ("agents.learning.log_std_schedule.LogStdSchedule",)
@@ -304,12 +306,13 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
         other = [
             w
             for w in wrappers
-            if not (isinstance(w, dict) and RESIDUAL_WRAPPER in w) and _wrapper_name(w) != SHAPING_WRAPPER
+            if not (isinstance(w, dict) and RESIDUAL_WRAPPER in w)
+            and _wrapper_name(w) not in (SHAPING_WRAPPER, SETTLE_WRAPPER)
         ]
         if other:
             raise ValueError(
-                f"vec_env_wrapper: only {RESIDUAL_WRAPPER} and {SHAPING_WRAPPER} with their arguments are "
-                f"known, got {other}"
+                f"vec_env_wrapper: only {RESIDUAL_WRAPPER}, {SHAPING_WRAPPER} and {SETTLE_WRAPPER} with "
+                f"their arguments are known, got {other}"
             )
         if not found:
             return None
@@ -351,6 +354,26 @@ def shaping_of(hp: dict[str, Any]) -> dict[str, Any] | None:
             "potential-based shaping keeps the optimal policy only with the same discount"
         )
     return {**kwargs, "gamma": gamma}
+
+
+def settle_of(hp: dict[str, Any]) -> dict[str, Any] | None:
+    """The settle-time reward of a YAML block (the keyword arguments of
+    :class:`agents.learning.settle_reward.SettleTimeRewardVecEnv`, named in rl-zoo3's
+    ``vec_env_wrapper``), or None. It replaces the training batch's reward, so it cannot be combined
+    with the progress shaping of the env's reward."""
+    found = [w for w in _wrapper_entries(hp, "vec_env_wrapper") if _wrapper_name(w) == SETTLE_WRAPPER]
+    if not found:
+        return None
+    if len(found) > 1:
+        raise ValueError(f"vec_env_wrapper: {SETTLE_WRAPPER} given {len(found)} times")
+    if shaping_of(hp) is not None:
+        raise ValueError(f"vec_env_wrapper: {SETTLE_WRAPPER} and {SHAPING_WRAPPER} cannot be combined")
+    entry = found[0]
+    kwargs = dict((entry.get(SETTLE_WRAPPER) or {}) if isinstance(entry, dict) else {})
+    known = {"radius", "failure_penalty", "env_weight", "weight"}
+    if not set(kwargs) <= known:
+        raise ValueError(f"vec_env_wrapper: {SETTLE_WRAPPER} takes {sorted(known)}, got {kwargs!r}")
+    return kwargs
 
 
 def callbacks_of(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
@@ -470,8 +493,8 @@ def make_vec_env(
 ) -> Any:
     """``n_envs`` environments of ``env_id`` as an SB3 VecEnv, with episode statistics: a track's id is
     the native batch (one numba call a step) with the track's options under ``env_kwargs``; the mixture
-    (``CraneWindMixture-v0``) the native mixture batch too, or, under a clock schedule or a residual, one
-    Python env per sub-environment. The batch's kernel runs on :data:`ENV_THREADS` thread(s) unless
+    (``CraneWindMixture-v0``) the native mixture batch too, or, under a clock schedule or a residual on
+    a reference that is not compiled, one Python env per sub-environment. The batch's kernel runs on :data:`ENV_THREADS` thread(s) unless
     ``env_kwargs`` sets ``num_threads``. With ``residual`` ({reference: agent
     name, scale: weight (-)}) the policy's actions correct a reference agent's; with ``schedule``
     ({reference, clock, period}, mixture only) each sub-environment is a
@@ -482,9 +505,12 @@ def make_vec_env(
     from crane_env.envs.sb3 import CraneWindSB3VecEnv
     from crane_env.envs.tracks import track
 
+    from .residual import compiled_reference
+
     venv: VecEnv
     env_kwargs = {"num_threads": ENV_THREADS, **env_kwargs}
-    if env_id == "CraneWindMixture-v0" and not schedule and not residual:
+    native_residual = not residual or compiled_reference(residual["reference"])
+    if env_id == "CraneWindMixture-v0" and not schedule and native_residual:
         venv = CraneWindSB3VecEnv(num_envs=n_envs, env_id=env_id, **env_kwargs)
     elif env_id == "CraneWindMixture-v0":
         from crane_env.envs.mixture import TrackMixtureEnv
@@ -711,8 +737,9 @@ class RunConfig:
         n_envs, total: sub-environments and env steps of the run.
         algo_kwargs: the algorithm's keyword arguments (``lin_<value>`` schedules resolved).
         residual, schedule: the residual's or the clock schedule's set-up, or None.
-        shaping: the training batch's progress shaping (keyword arguments) or None; callbacks: the
-        block's training-only callbacks (class name, keyword arguments).
+        shaping: the training batch's progress shaping (keyword arguments) or None; settle: its
+        settle-time reward (keyword arguments) or None; callbacks: the block's training-only
+        callbacks (class name, keyword arguments).
         train_seed: the first training environment's seed (the training range);
         eval_seed: the first evaluation environment's seed (selection seeds).
     """
@@ -731,6 +758,7 @@ class RunConfig:
     train_seed: int
     eval_seed: int
     shaping: dict[str, Any] | None = None
+    settle: dict[str, Any] | None = None
     callbacks: tuple[tuple[str, dict[str, Any]], ...] = ()
 
     @property
@@ -774,6 +802,7 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         residual = residual_of(hp)
         schedule = schedule_of(hp)
         shaping = shaping_of(hp)
+        settle = settle_of(hp)
         callbacks = tuple(callbacks_of(hp))
         make_callbacks(callbacks)  # a bad argument is a usage error now, not after the envs are built
         _check_out(out)
@@ -796,6 +825,7 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         train_seed=training_seed(args.seed),
         eval_seed=SELECTION_SEEDS.start,
         shaping=shaping,
+        settle=settle,
         callbacks=callbacks,
     )
 
@@ -814,6 +844,10 @@ def build_envs(cfg: RunConfig) -> tuple[Any, Any]:
             from .progress_shaping import ProgressShapingVecEnv
 
             train_env = ProgressShapingVecEnv(train_env, **cfg.shaping)
+        if cfg.settle:
+            from .settle_reward import SettleTimeRewardVecEnv
+
+            train_env = SettleTimeRewardVecEnv(train_env, **cfg.settle)
         eval_kwargs = dict(hp["eval_env_kwargs"]) if hp.get("eval_env_kwargs") is not None else env_kwargs
         eval_env = make_vec_env(
             min(cfg.args.eval_episodes, 8), cfg.eval_seed, eval_kwargs, cfg.residual, env_id, cfg.schedule
@@ -821,6 +855,8 @@ def build_envs(cfg: RunConfig) -> tuple[Any, Any]:
         if cfg.shaping:  # weight 0 adds exactly 0: the same wrapper layers as the training batch, which
             # SB3's EvalCallback walks to copy the normalisation statistics
             eval_env = ProgressShapingVecEnv(eval_env, **{**cfg.shaping, "weight": 0.0})
+        if cfg.settle:  # the same layers again, passing the env's own reward through
+            eval_env = SettleTimeRewardVecEnv(eval_env, **{**cfg.settle, "weight": 0.0, "env_weight": 1.0})
     except (TypeError, ValueError) as err:  # an unknown or invalid environment option, a bad reference
         cfg.parser.error(f"{cfg.config_path} (env_kwargs, eval_env_kwargs or residual): {err}")
     if cfg.normalize:

@@ -139,6 +139,11 @@ class CraneWindSB3VecEnv(VecEnv):
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.render_mode = self.venv.render_mode
         self._actions = np.zeros((num_envs, 4))
+        #: The last reset's or step's info as the batch's arrays (keys of the single env's info, each
+        #: (N,) or (N, k)), for wrappers that read one entry of every sub-environment each step without
+        #: building N dicts. Where an episode ended in that step, its row is the new episode's first
+        #: (SB3's same-step reset); the ended episode's last values are in that step's ``infos[i]``.
+        self.batch_info: dict[str, Any] = {}
 
     def reset(self) -> VecEnvObs:
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
@@ -146,6 +151,7 @@ class CraneWindSB3VecEnv(VecEnv):
         obs, infos = self.venv.reset(seed=seeds, options=options)
         self._reset_seeds()
         self._reset_options()
+        self.batch_info = infos
         lazy: list[Any] = list(map(LazyInfo, repeat(infos, self.num_envs), range(self.num_envs)))
         self.reset_infos = lazy
         return obs
@@ -163,6 +169,7 @@ class CraneWindSB3VecEnv(VecEnv):
         if ended.size:
             final_obs, final_info = infos["final_obs"], infos["final_info"]
             infos = {k: v for k, v in infos.items() if k not in _FINAL_KEYS}
+        self.batch_info = infos
         out: list[Any] = list(map(LazyInfo, repeat(infos, self.num_envs), range(self.num_envs)))
         for i in ended.tolist():
             self.reset_infos[i] = out[i]  # SAME_STEP: the top-level info is the new episode's first
