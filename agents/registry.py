@@ -40,12 +40,14 @@ def load_agent(name_or_path: str | Path) -> Agent:
       time-optimal reference, designed on the rope-and-box double pendulum (:mod:`agents.classical.lqr`);
       ``"lqr_pendulum"``: the same designed on the slow pendulum mode alone (the LQR before
       2026-12-16); ``"lqr_fast"``: ``lqr`` with its reference run 10 % fast (``clock_rate`` 1.1,
-      chosen on selection seeds: the reference of the clock schedules ``ppo`` and ``sac``);
+      chosen on selection seeds: the reference of the residuals ``ppo`` and ``sac``);
       ``"classical"``: the best classical closed-loop controller, chosen on selection seeds (the LQR);
     * ``"ppo"``, ``"sac"``: the trained generalists shipped in ``agents/models/`` (one model for all
-      four tracks): clock schedules of ``lqr_fast``, whose policy picks how fast the LQR's reference
-      runs, once per episode (:mod:`agents.learning.clock_schedule`); ``"ppo_plain"``: the same training
-      without a reference controller, shipped for comparison;
+      four tracks): per-step residuals on the compiled ``lqr_fast``, whose policy at every control
+      step corrects the LQR's joint commands (0.1 × its first four entries) and sets the LQR's clock
+      (``1.1 + 0.3·a₅``), trained on minus the settle time (:mod:`agents.learning.residual`,
+      :mod:`agents.learning.settle_reward`); ``"ppo_plain"``: a policy alone, with no reference
+      controller, shipped for comparison;
     * a path: a run folder of ``train.py`` or a model zip in it (a residual or scheduled run comes back
       as reference + policy, :func:`with_reference`).
 
