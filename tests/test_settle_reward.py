@@ -102,3 +102,28 @@ def test_bad_arguments_are_refused_by_name() -> None:
     }
     with pytest.raises(ValueError, match="cannot be combined"):
         settle_of(both)
+
+
+def test_the_selection_curve_plots_every_checkpoint_and_refuses_another_file(tmp_path) -> None:
+    """``learning_curve --selection``: the strict-metric curve of select_checkpoint's scores."""
+    import json
+
+    from agents.learning import learning_curve
+
+    scores = [
+        {"steps": s, "success_rate": r, "median_settle_excess": e}
+        for s, r, e in ((100, 0.8, 3.0), (200, 0.9, 2.5))
+    ]
+    data = {"episodes": 20, "seed": 1000, "tracks": ["paper"], "best": scores[1], "scores": scores}
+    data["against"] = [{"agent": "lqr_fast", "success_rate": 0.85, "median_settle_excess": 2.8}]
+    path = tmp_path / "run" / "selection.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(data))
+    out = tmp_path / "curve.png"
+    assert learning_curve.main(["--selection", str(path), "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000  # a drawn figure, not an empty canvas
+    bad = tmp_path / "run.json"
+    bad.write_text(json.dumps({"algo": "ppo"}))
+    with pytest.raises(SystemExit) as exc:
+        learning_curve.main(["--selection", str(bad), "--out", str(out)])
+    assert exc.value.code == 2

@@ -5,6 +5,13 @@ python -m agents.learning.learning_curve runs/ppo_generalist runs/sac_generalist
 
 ``--reference`` draws the return of a fixed agent on the same evaluation episodes as the first run's
 (the same environment id, options and selection seeds), for a line to beat.
+
+``--selection`` reads ``selection.json`` files of :mod:`agents.learning.select_checkpoint` instead:
+the strict metrics of every checkpoint scored (success rate and median settle excess over the
+selection episodes of all tracks), with the agents it was scored ``--against`` as lines. That is the
+curve of what the benchmark measures, for runs whose training reward is not the env's::
+
+    python -m agents.learning.learning_curve --selection agents/models/ppo/selection.json --out figures/x.png
 """
 
 from __future__ import annotations
@@ -15,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "plot_learning_curves"]
+__all__ = ["main", "plot_learning_curves", "plot_selection_curves"]
 
 #: (colour, line style) of the reference lines, in the order given
 _REFERENCE_STYLES = [("k", "--"), ("tab:red", ":"), ("tab:gray", "-.")]
@@ -137,10 +144,63 @@ def plot_learning_curves(
     return out
 
 
+def plot_selection_curves(selections: list[Path], out: Path, title: str | None = None) -> Path:
+    """Plot the checkpoint scores of each ``selection.json`` (:mod:`agents.learning.select_checkpoint`)
+    to ``out``: success rate (%) and median settle excess (s) over training steps, the selected
+    checkpoint marked, and each agent scored ``--against`` as a horizontal line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 4.2), dpi=100)
+    ax_s, ax_t = fig.subplots(1, 2)
+    lines_done: set[str] = set()
+    first: dict | None = None
+    for path in selections:
+        data = json.loads(path.read_text())
+        first = first or data
+        scores = sorted(data["scores"], key=lambda s: s["steps"])
+        steps = np.array([s["steps"] for s in scores], dtype=float)
+        label = path.parent.name
+        success = 100 * np.array([s["success_rate"] for s in scores])
+        excess = np.array([s["median_settle_excess"] for s in scores], dtype=float)
+        (line,) = ax_s.plot(steps, success, "o-", ms=3, label=label)
+        ax_t.plot(steps, excess, "o-", ms=3, color=line.get_color(), label=label)
+        best = data["best"]
+        ax_s.plot([best["steps"]], [100 * best["success_rate"]], "*", ms=12, color=line.get_color())
+        ax_t.plot([best["steps"]], [best["median_settle_excess"]], "*", ms=12, color=line.get_color())
+        for ref, (color, ls) in zip(data.get("against", []), _REFERENCE_STYLES * 4):
+            if ref["agent"] in lines_done:
+                continue
+            lines_done.add(ref["agent"])
+            ax_s.axhline(100 * ref["success_rate"], color=color, ls=ls, lw=1.2, label=ref["agent"])
+            ax_t.axhline(ref["median_settle_excess"], color=color, ls=ls, lw=1.2, label=ref["agent"])
+    ax_s.set_ylabel("strict success, %")
+    ax_t.set_ylabel("median settle excess t_s − T*, s")
+    for ax in (ax_s, ax_t):
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+    ax_t.legend(fontsize=8)
+    if first is not None:
+        tracks = ", ".join(first["tracks"])
+        seeds = f"seeds {first['seed']}–{first['seed'] + first['episodes'] - 1}"
+        fig.suptitle(title or f"checkpoints on selection episodes ({tracks}; {seeds}); ★ selected")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs", nargs="+", type=Path, help="run folders of train.py")
+    parser.add_argument(
+        "runs", nargs="+", type=Path, help="run folders of train.py (--selection: selection.json files)"
+    )
     parser.add_argument("--out", type=Path, default=Path("learning_curve.png"))
+    parser.add_argument(
+        "--selection", action="store_true", help="plot select_checkpoint's selection.json scores instead"
+    )
     parser.add_argument("--title", default=None, help="figure title (default: from the first run's env id)")
     parser.add_argument(
         "--reference", action="append", default=[], help="agent name to draw on the same episodes"
@@ -151,6 +211,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.ylim is not None and not args.ylim[0] < args.ylim[1]:
         parser.error(f"--ylim: expected LOW < HIGH, got {args.ylim}")
+    if args.selection:
+        for path in args.runs:
+            try:
+                data = json.loads(path.read_text())
+                _ = data["scores"], data["best"]  # the keys the plot reads
+            except (OSError, ValueError, KeyError, TypeError) as err:
+                parser.error(f"{path}: not a selection.json of select_checkpoint ({err!r})")
+        print(plot_selection_curves(args.runs, args.out, title=args.title))
+        return 0
     for run in args.runs:
         if not (run / "evaluations.npz").exists():
             parser.error(f"{run}: no evaluations.npz (not a train.py run folder?)")
