@@ -7,9 +7,12 @@ the native batch, its kernel on one thread), VecNormalize, the block's training-
 log-std schedule) and the algorithm's keyword arguments; only evaluation and checkpoints are left
 out (they are train.py's options, not the config's). Before the runs, the same batch is stepped
 with random actions alone (``env only``): the ceiling the training rate is a fraction of, measured in
-the same process, since timings on a shared machine are noisy. Target (issue 23): PPO ≥ 15 000
-env-steps/s end to end on the plain config.
+the same process, since timings on a shared machine are noisy. A residual block (the shipped
+``ppo.yml``'s ``CraneWindMixture-v0``) has the compiled LQR in the loop, in ``env only`` too. Targets
+(issue 23): PPO ≥ 15 000 env-steps/s end to end on the plain config, ≥ 8 000 with the compiled LQR
+in the loop.
 
+    python benchmarks/bench_training.py --config ppo.yml --env CraneWindMixture-v0 --threads 1   # the residual
     python benchmarks/bench_training.py [--config ppo_plain.yml] [--env CraneWindMixture-v0]
         [--algo ppo] [--steps 300000] [--threads 1,2] [--figure benchmarks/figures/bench_training.png]
         [--json out.json]
@@ -35,13 +38,33 @@ if str(ROOT) not in sys.path:  # run from a checkout without installing
 
 from agents.learning import training
 
+#: End-to-end targets (env-steps/s): the plain config, and a residual with the compiled LQR in the loop.
+TARGET_PLAIN, TARGET_RESIDUAL = 15_000, 8_000
+
+
+def _batch(cfg: dict[str, Any], n_envs: int) -> Any:
+    """The config's training batch as train.py builds it (the residual, the training-only rewards)."""
+    venv = training.make_vec_env(
+        n_envs, 10_000, dict(cfg.get("env_kwargs") or {}), training.residual_of(cfg), cfg["env_id"]
+    )
+    shaping, settle = training.shaping_of(cfg), training.settle_of(cfg)
+    if shaping:
+        from agents.learning.progress_shaping import ProgressShapingVecEnv
+
+        venv = ProgressShapingVecEnv(venv, **shaping)
+    if settle:
+        from agents.learning.settle_reward import SettleTimeRewardVecEnv
+
+        venv = SettleTimeRewardVecEnv(venv, **settle)
+    return venv
+
 
 def env_only_rate(cfg: dict[str, Any], n_envs: int, seconds: float) -> float:
     """Env-steps/s of the config's training batch stepped with random actions (no policy, no update)."""
-    venv = training.make_vec_env(n_envs, 10_000, dict(cfg.get("env_kwargs") or {}), None, cfg["env_id"])
+    venv = _batch(cfg, n_envs)
     venv.reset()
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1.0, 1.0, size=(64, n_envs, 4))
+    actions = rng.uniform(-1.0, 1.0, size=(64, n_envs, venv.action_space.shape[0])).astype(np.float32)
     for a in actions[:8]:  # warm-up (the numba cache, the first resets)
         venv.step(a)
     steps, start = 0, time.perf_counter()
@@ -65,12 +88,7 @@ def train_rate(cfg: dict[str, Any], algo: str, n_envs: int, steps: int, threads:
     torch.set_num_threads(threads)
     algo_cls = PPO if algo == "ppo" else SAC
     hp = copy.deepcopy(cfg)
-    venv = training.make_vec_env(n_envs, 10_000, dict(hp.get("env_kwargs") or {}), None, hp["env_id"])
-    shaping = training.shaping_of(hp)
-    if shaping:
-        from agents.learning.progress_shaping import ProgressShapingVecEnv
-
-        venv = ProgressShapingVecEnv(venv, **shaping)
+    venv = _batch(hp, n_envs)
     if hp.get("normalize"):
         venv = VecNormalize(venv, **hp["normalize"])
     kwargs = training.resolve_schedules({k: v for k, v in hp.items() if k not in training.SCRIPT_KEYS})
@@ -108,7 +126,9 @@ def train_rate(cfg: dict[str, Any], algo: str, n_envs: int, steps: int, threads:
     }
 
 
-def figure(path: Path, title: str, env_rate: float, rows: list[dict[str, float]]) -> None:
+def figure(
+    path: Path, title: str, env_rate: float, rows: list[dict[str, float]], target: float = TARGET_PLAIN
+) -> None:
     """A small bar chart: end-to-end env-steps/s per torch thread count, split into the shares of
     rollout and update time, beside the env-only rate."""
     import matplotlib
@@ -119,7 +139,7 @@ def figure(path: Path, title: str, env_rate: float, rows: list[dict[str, float]]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(7.0, 2.8), dpi=90)
     labels = [f"torch {int(r['threads'])}" for r in rows]
     ax.bar(labels, [r["steps_per_s"] / 1e3 for r in rows], color="tab:blue")
-    ax.axhline(15.0, color="k", ls="--", lw=1, label="target 15 k")
+    ax.axhline(target / 1e3, color="k", ls="--", lw=1, label=f"target {target / 1e3:.0f} k")
     ax.set_ylabel("k env-steps / s (end to end)")
     ax.set_title(f"env only: {env_rate / 1e3:.0f} k/s", fontsize=9)
     ax.legend(fontsize=8)
@@ -157,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         f"NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', '-')}"
     )
     env_rate = env_only_rate(cfg, n_envs, args.env_seconds)
-    print(f"  env only (random actions, kernel on 1 thread): {env_rate:10.0f} env-steps/s")
+    lqr = " and the compiled LQR" if training.residual_of(cfg) else ""
+    print(f"  env only (random actions, kernel{lqr} on 1 thread): {env_rate:10.0f} env-steps/s")
     rows = []
     for t in threads:
         r = train_rate(cfg, args.algo, n_envs, args.steps, t)
@@ -169,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     print(f"  load average after: {os.getloadavg()[0]:.1f} (a shared machine: compare the ratios)")
     title = f"{args.algo.upper()} {config.name} [{cfg['env_id']}], N={n_envs}"
-    figure(args.figure, title, env_rate, rows)
+    target = TARGET_RESIDUAL if training.residual_of(cfg) else TARGET_PLAIN
+    figure(args.figure, title, env_rate, rows, target)
     print(f"  figure: {args.figure}")
     if args.json:
         args.json.write_text(
