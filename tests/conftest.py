@@ -27,32 +27,34 @@ import pytest
 #: together on one worker, so that the fixture is built once, not once per worker
 SHARED_FIXTURES = ("ppo_run", "sac_run", "reproduction", "records", "wheel")
 
-#: the slowest tests, longest first; each a prefix of a node id's file::name, so that all
-#: parametrisations match. A name that no longer exists is harmless: its tests are simply not moved
-#: forward. The command lines run in-process (tests/inprocess.py), so what is left slow is what
-#: starts processes: Ray, numba compiles, signals.
+#: the slowest tests, longest first (seconds in a 2-worker run on a shared machine at load 6-9, so
+#: several times their time on idle cores); each a prefix of a node id's file::name, so that all
+#: parametrisations match. A name that no longer exists is harmless: its tests are simply not moved forward. The command
+#: lines run in-process (tests/inprocess.py), so what is left slow is mostly what starts processes:
+#: Ray, the cold numba compiles, signals.
 SLOW_FIRST = (
-    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # Ray Tune, two trials, resumed
-    "test_reproducibility.py::",  # two cold numba compiles at once, in subprocesses
-    "test_rllib.py::",  # Ray and RLlib in a subprocess
-    "test_clock_schedule.py::test_train_py_trains_a_schedule",
-    "test_sweep.py::test_results_csv_gives_the_reason",  # Ray in a subprocess
-    "test_train.py::test_ctrl_c",  # train.py in a subprocess, SIGINT
-    "test_paper.py::",  # the reproduction fixture (one worker)
-    "test_vector_env.py::test_thread_counts",  # a child process, three thread settings
-    "test_fault_training.py::test_sigkill",  # a subprocess, killed mid-save
-    "test_train.py::test_same_seed_same_model",  # one of its two runs in a subprocess
-    "test_agents.py::test_replay_reproduces_simulate",
-    "test_fault_training.py::test_resume",  # with their training fixture (one worker)
-    "test_train.py::test_select_checkpoint",
-    "test_experiments.py::test_the_lqr_design_scripts",
-    "test_train.py::test_the_installed_package",  # the wheel fixture, two subprocesses
-    "test_fault_training.py::test_sac_resume",  # with its training fixture
-    "test_integrators.py::test_t_reached",
-    "test_env.py::test_subproc_vec_env_works",
-    "test_mixture.py::test_rl_zoo3_trains",
-    "test_train.py::",
-    "test_clock_schedule.py::",
+    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # 371: Ray Tune, two trials, resumed
+    "test_reproducibility.py::",  # 172: two cold numba compiles at once, in subprocesses
+    "test_sweep.py::test_results_csv_gives_the_reason",  # 78: Ray in a subprocess
+    "test_vector_env.py::test_thread_counts",  # 74: a child process, three thread settings
+    "test_rllib.py::",  # 66: Ray and RLlib in a subprocess
+    "test_mixture.py::test_rl_zoo3_trains_every_block_with_its_hyperparameters[hyperparams/ppo.yml:CraneWindMixture",  # 54
+    "test_integrators.py::test_t_reached",  # 50
+    "test_paper.py::",  # 49 with the reproduction fixture (one worker)
+    "test_clock_schedule.py::test_train_py_trains_a_schedule",  # 41
+    "test_experiments.py::test_the_lqr_design_scripts",  # 40
+    "test_train.py::test_ctrl_c",  # 34: train.py in a subprocess, SIGINT
+    "test_fault_training.py::test_resume",  # 30 with their training fixture (one worker)
+    "test_train.py::test_select_checkpoint",  # 31
+    "test_env.py::test_subproc_vec_env_works",  # 28
+    "test_fault_training.py::test_sigkill",  # 28: a subprocess, killed mid-save
+    "test_train.py::test_same_seed_same_model",  # 28: one of its two runs in a subprocess
+    "test_lqr_kernel.py::",  # 45 in all
+    "test_clock_schedule.py::",  # 17
+    "test_mixture.py::test_rl_zoo3_trains",  # 16 and less
+    "test_fault_training.py::test_sac_resume",  # 14 with its training fixture
+    "test_train.py::",  # the wheel fixture; short in-process runs
+    "test_fuzz.py::",
     "test_experiments.py::",
     "test_fault_training.py::",
     "test_benchmark.py::",
