@@ -14,15 +14,22 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
-import numpy as np
-
 from ..base import Agent
 from ..classical.lqr import LQR_PRESETS, LQRConfig
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
-from ..rollout import EpisodeRecord, EpisodeSamples, episode_record, run_episode
+from ..rollout import EpisodeRecord, EpisodeSamples, run_episode
+from .batched import batch_agent, run_batched
 from .tracks import Track
 
-__all__ = ["BATCHED_LQR", "EpisodeRecord", "EpisodeSamples", "run", "run_episode", "run_episodes_batched"]
+__all__ = [
+    "BATCHED_LQR",
+    "BATCH_SIZE",
+    "EpisodeRecord",
+    "EpisodeSamples",
+    "run",
+    "run_episode",
+    "run_episodes_batched",
+]
 
 #: The registry's names that :func:`run` steps as one compiled batch per chunk of seeds
 #: (:func:`run_episodes_batched`), and their :data:`~agents.classical.lqr.LQR_PRESETS`.
@@ -39,36 +46,23 @@ def run_episodes_batched(
     env_kwargs: Mapping[str, Any] | None = None,
 ) -> list[EpisodeRecord]:
     """:func:`run_episode` of the LQR ``config`` on ``gymnasium.make(env_id, **env_kwargs)`` for every
-    seed at once: one env per seed, stepped in lockstep, the controllers one compiled batch
-    (:class:`agents.classical.lqr_kernel.BatchedLQR`, the same commands as :class:`agents.classical.lqr.LQRAgent`'s to
-    about 1e-13 before their float32 cast). The records are in the order of ``seeds``."""
-    import gymnasium as gym
+    seed at once: :func:`.batched.run_batched` of the compiled batch
+    (:class:`agents.classical.lqr_kernel.BatchedLQR`, the same commands as
+    :class:`agents.classical.lqr.LQRAgent`'s to about 1e-13 before their float32 cast). The records
+    are in the order of ``seeds``."""
+    return run_batched(
+        env_id,
+        BatchedLQR(config, len(seeds)),
+        seeds,
+        track=track,
+        agent_name=agent_name,
+        env_kwargs=env_kwargs,
+    )
 
-    envs = [gym.make(env_id, **dict(env_kwargs or {})) for _ in seeds]
-    try:
-        batch = BatchedLQR(config, len(envs))
-        first = [env.reset(seed=int(s)) for env, s in zip(envs, seeds, strict=True)]
-        obs = np.stack([np.asarray(o, dtype=np.float64) for o, _ in first])
-        samples = [EpisodeSamples(info) for _, info in first]
-        totals, steps = [0.0] * len(envs), [0] * len(envs)
-        active = np.ones(len(envs), dtype=bool)
-        while active.any():
-            actions = batch.act(obs, active)
-            for i in np.flatnonzero(active):
-                o, reward, terminated, truncated, info = envs[i].step(actions[i])
-                obs[i] = o
-                steps[i] += 1
-                totals[i] += float(reward)
-                samples[i].add(info)
-                if terminated or truncated:
-                    active[i] = False
-        return [
-            episode_record(env, sample, track, agent_name, seed, n, total)
-            for env, sample, seed, n, total in zip(envs, samples, seeds, steps, totals, strict=True)
-        ]
-    finally:
-        for env in envs:
-            env.close()
+
+#: Episodes of one agent and track stepped together at most (the batched path's chunks): enough for
+#: the per-step Python work to be small beside the batch's, few enough for both cores to get chunks.
+BATCH_SIZE = 64
 
 
 # --- many episodes, in parallel ------------------------------------------------------------------
@@ -98,7 +92,7 @@ def _run_chunk(
 
     import crane_env  # noqa: F401  (registers the tracks)
 
-    if batched and agent_spec in BATCHED_LQR:
+    if batched and agent_spec in BATCHED_LQR:  # no Python agent needed
         config = LQR_PRESETS[BATCHED_LQR[agent_spec]]
         return run_episodes_batched(
             track.id, config, seeds, track=track.name, agent_name=agent_spec, env_kwargs=env_kwargs
@@ -107,6 +101,10 @@ def _run_chunk(
     if key not in _AGENTS:
         _AGENTS[key] = loader(agent_spec)
     agent = _AGENTS[key]
+    if batched and (group := batch_agent(agent, len(seeds))) is not None:
+        return run_batched(
+            track.id, group, seeds, track=track.name, agent_name=agent_spec, env_kwargs=env_kwargs
+        )
     env = gym.make(track.id, **dict(env_kwargs))
     try:
         return [run_episode(env, agent, s, track=track.name, agent_name=agent_spec) for s in seeds]
@@ -134,8 +132,11 @@ def run(
         workers: processes (default: one per core; 1 runs in this process).
         progress: show a tqdm bar over episodes.
         loader: how to load an agent from its name (default :func:`agents.load_agent`; must be
-            picklable when ``workers > 1``). With the default, the LQR presets (:data:`BATCHED_LQR`)
-            run each chunk of seeds as one compiled batch (:func:`run_episodes_batched`).
+            picklable when ``workers > 1``). With the default, every agent the batched path knows
+            (:func:`.batched.batch_agent`: the classical controllers, the trained policies, their
+            residuals and clock schedules) runs each chunk of seeds (up to :data:`BATCH_SIZE`) as one
+            batch on the native vector env (:func:`.batched.run_batched`), with the same records;
+            any other one episode at a time.
         env_kwargs: options on top of every track's (e.g. a sweep trial's wind level).
 
     Returns:
@@ -151,8 +152,11 @@ def run(
         loader = load_agent
     kwargs = dict(env_kwargs or {})
     n_workers = max(1, workers if workers is not None else (os.cpu_count() or 1))
-    # chunks small enough to balance the cores, large enough that loading an agent is rare
+    # chunks small enough to balance the cores, large enough that loading an agent is rare; batched,
+    # equal chunks of at most BATCH_SIZE (each job then has a whole batch's worth of episodes)
     chunk = max(1, math.ceil(len(seeds) / (4 * n_workers)))
+    if batched:
+        chunk = math.ceil(len(seeds) / math.ceil(len(seeds) / BATCH_SIZE))
     jobs = [
         (a, t, list(seeds[i : i + chunk]))
         for t in tracks

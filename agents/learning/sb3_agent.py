@@ -22,6 +22,7 @@ import numpy as np
 from crane_env.envs.contract import OBSERVATION, OBSERVATION_NO_WIND
 
 from ..base import check_action
+from .compiled_policy import compile_policy
 
 __all__ = [
     "LEGACY_OBSERVATION_NAMES",
@@ -216,6 +217,9 @@ class SB3Agent:
         self._obs_rms = None
         if vecnorm is not None and vecnorm.norm_obs:
             self._obs_rms = (vecnorm.obs_rms, vecnorm.clip_obs, vecnorm.epsilon)
+        #: the policy compiled row by row (the same action for an observation in any batch), or None
+        #: for an architecture it does not cover: then torch's predict, one row at a time
+        self.compiled = compile_policy(self.model)
 
     def reset(self) -> None:
         """Stateless (MLP policies): nothing to forget."""
@@ -227,19 +231,39 @@ class SB3Agent:
         return np.clip((obs - rms.mean) / np.sqrt(rms.var + eps), -clip, clip).astype(np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """The policy's action for the observation (``info`` is not used)."""
+        """The policy's action for the observation (``info`` is not used): :meth:`act_batch`'s row."""
         x = np.asarray(obs, dtype=np.float32)
-        if x.shape[0] not in self._adapters:  # by the observation's size: with or without the anemometer
-            env_names = (
-                OBSERVATION.entry_names if x.shape[0] == OBSERVATION.size else OBSERVATION_NO_WIND.entry_names
-            )
-            if x.shape[0] not in (OBSERVATION.size, OBSERVATION_NO_WIND.size):
-                raise ValueError(
-                    f"observation: expected {OBSERVATION.size} or {OBSERVATION_NO_WIND.size} entries, got {x.shape[0]}"
-                )
-            self._adapters[x.shape[0]] = observation_adapter(self.observation_names, env_names)
-        pick = self._adapters[x.shape[0]]
-        if pick is not None:
-            x = x[pick]
-        action, _ = self.model.predict(self._normalize(x), deterministic=True)
+        if x.ndim != 1:
+            raise ValueError(f"observation: expected one observation (1-D), got shape {x.shape}")
+        action = self.act_batch(x[None])[0]
         return check_action(action, int(np.size(action)))  # 4, or 5 for a clocked residual's policy
+
+    def act_batch(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic actions (float32 (N, A) in the action space) for N observations (N, D):
+        each row the same bits as that observation alone gives (:mod:`.compiled_policy`). ValueError
+        for an observation of another size or a non-finite action."""
+        x = np.asarray(obs, dtype=np.float32)
+        if x.ndim != 2:
+            raise ValueError(f"observation: expected a batch (N, D), got shape {x.shape}")
+        size = x.shape[1]
+        if size not in self._adapters:  # by the observation's size: with or without the anemometer
+            if size not in (OBSERVATION.size, OBSERVATION_NO_WIND.size):
+                raise ValueError(
+                    f"observation: expected {OBSERVATION.size} or {OBSERVATION_NO_WIND.size} entries, got {size}"
+                )
+            env_names = (
+                OBSERVATION.entry_names if size == OBSERVATION.size else OBSERVATION_NO_WIND.entry_names
+            )
+            self._adapters[size] = observation_adapter(self.observation_names, env_names)
+        pick = self._adapters[size]
+        if pick is not None:
+            x = x[:, pick]
+        x = self._normalize(x)
+        if self.compiled is not None:
+            action = self.compiled(x)
+        else:
+            action = np.stack([self.model.predict(row, deterministic=True)[0] for row in x])
+        action = np.asarray(action, dtype=np.float32).reshape(len(x), -1)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action: must be finite, got {action.tolist()}")
+        return action
