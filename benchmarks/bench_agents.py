@@ -11,8 +11,9 @@ With ``--batched N``, each LQR preset among ``--agents`` (``lqr``, ``lqr_fast``)
 compiled kernel (:class:`agents.classical.lqr_kernel.BatchedLQR`) on the native vector env
 ``gymnasium.make_vec(id, num_envs=N)`` for ``--vec-steps`` vector steps (auto-reset; at least one full
 episode of 900 steps, so the per-episode plans count), after a compile warm-up: its cost per
-env-step (µs; targets ≤ 20 on the true-state tracks, ≤ 100 on the noisy one), the vector env's, and
-the Python agent's cost per step measured above in the same run over the kernel's.
+env-step (µs; targets ≤ 20 on the true-state tracks, ≤ 100 on the noisy one) in wall time and in
+this process's CPU time (which a busy machine inflates less), the vector env's, and the Python
+agent's cost per step measured above in the same run over the kernel's.
 """
 
 from __future__ import annotations
@@ -78,10 +79,10 @@ def _batched(
 
     print()
     print(
-        "| agent | track | N | kernel (µs/env-step) | vector env (µs/env-step) | Python agent / kernel "
-        "| Riccati solves / env-step |"
+        "| agent | track | N | kernel (µs/env-step) | kernel CPU (µs/env-step) | vector env (µs/env-step) "
+        "| Python agent / kernel | Riccati solves / env-step |"
     )
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name in presets:
         for t in TRACKS:
             venv = gym.make_vec(t.id, num_envs=num)
@@ -93,11 +94,12 @@ def _batched(
             batch.reset()
             batch.solves[:] = 0.0  # the warm-up's do not count
             pending = np.zeros(num, dtype=bool)
-            t_act = t_env = 0.0
+            t_act = t_env = cpu_act = 0.0
             for _ in range(steps):
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 action = batch.act(obs)
-                t1 = time.perf_counter()
+                t1, c1 = time.perf_counter(), time.process_time()
+                cpu_act += c1 - c0
                 obs, _, terminated, truncated, _ = venv.step(action)
                 t2 = time.perf_counter()
                 if pending.any():  # the step after an episode's end reset it (NEXT_STEP auto-reset)
@@ -108,9 +110,11 @@ def _batched(
             batch.reset()  # counts the solves of the episodes under way
             solves = batch.solves[0] / (steps * num)
             act_us, env_us = 1e6 * t_act / (steps * num), 1e6 * t_env / (steps * num)
+            cpu_us = 1e6 * cpu_act / (steps * num)
             ratio = 1e3 * python_ms[name, t.name] / act_us if (name, t.name) in python_ms else float("nan")
             print(
-                f"| {name} (kernel) | {t.name} | {num} | {act_us:.2f} | {env_us:.2f} | {ratio:.0f} | {solves:.2f} |"
+                f"| {name} (kernel) | {t.name} | {num} | {act_us:.2f} | {cpu_us:.2f} | {env_us:.2f} | {ratio:.0f} "
+                f"| {solves:.2f} |"
             )
 
 

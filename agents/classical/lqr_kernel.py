@@ -77,7 +77,11 @@ _C_SIZE = 20
 # recorded periods: rope length, damping, tip acceleration (2), mid-period tip velocity (2), drag (2)
 _R_SIZE = 8
 
-_GAIN_SLOTS = 1024  # per controller, direct-mapped: (ρ cm, b index, weight level, inertia axis) → K (7)
+# per controller, 4-way set-associative (first in, first out within a set): (ρ cm, b index, weight
+# level, inertia axis) and the solve that filled the slot → K (7). Direct-mapped, a slot's collisions
+# re-solved 15-30 % of the gains (an episode visits up to about 700 points)
+_GAIN_SLOTS = 1024
+_GAIN_WAYS = 4
 _OBS_SLOTS = 256  # per controller: (ρ mm, b index, inertia axis) → (Φ (5, 5), Γ (5))
 
 _JOINTS = OBSERVATION.offset("joints")
@@ -150,7 +154,8 @@ class KernelState:
         kf_x (N, 2, 5, 2), kf_p (N, 2, 2, 5, 5): the filter's state (a, ȧ, e, ė, d) per heading and
             axis one reading ago, and its covariance per heading and axis.
         estimate (N, 5, 2): the filter's last estimate predicted to when the command acts.
-        gain_keys (N, 1024, 4), gains (N, 1024, 7): the cache of the LQR gains.
+        gain_keys (N, 1024, 5), gains (N, 1024, 7): the cache of the LQR gains (key, the solve
+            that filled the slot).
         obs_keys (N, 256, 3), obs_models (N, 256, 5, 6): the cache of the observer's (Φ | Γ).
     """
 
@@ -177,7 +182,7 @@ class KernelState:
             kf_x=np.zeros((num, 2, 5, 2)),
             kf_p=np.zeros((num, 2, 2, 5, 5)),
             estimate=np.zeros((num, 5, 2)),
-            gain_keys=np.full((num, _GAIN_SLOTS, 4), -1, dtype=np.int64),
+            gain_keys=np.full((num, _GAIN_SLOTS, 5), -1, dtype=np.int64),
             gains=np.zeros((num, _GAIN_SLOTS, 7)),
             obs_keys=np.full((num, _OBS_SLOTS, 3), -1, dtype=np.int64),
             obs_models=np.zeros((num, _OBS_SLOTS, 5, 6)),
@@ -267,7 +272,8 @@ _PADE13 = np.array(
 
 @njit(cache=True)
 def _expm(a: np.ndarray) -> np.ndarray:
-    """exp(a) by Padé(13) scaling and squaring (Higham 2005)."""
+    """exp(a) by Padé(13) scaling and squaring (Higham 2005); the polynomials summed in place, in
+    the order of the array expressions they replace (the same bits, without their temporaries)."""
     n = a.shape[0]
     norm = 0.0
     for j in range(n):
@@ -278,26 +284,37 @@ def _expm(a: np.ndarray) -> np.ndarray:
     s = 0
     if norm > 5.371920351148152:
         s = max(0, math.ceil(math.log2(norm / 5.371920351148152)))
-    x = a * (0.5**s)
+    scale = 0.5**s
+    x = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            x[i, j] = a[i, j] * scale
     b = _PADE13
-    ident = np.eye(n)
-    x2 = np.empty((n, n))
+    x2, x4, x6 = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
     _matmul(x, x, x2)
-    x4 = np.empty((n, n))
     _matmul(x2, x2, x4)
-    x6 = np.empty((n, n))
     _matmul(x4, x2, x6)
-    w1 = b[13] * x6 + b[11] * x4 + b[9] * x2
-    z1 = b[12] * x6 + b[10] * x4 + b[8] * x2
-    tmp = np.empty((n, n))
+    w1, z1 = np.empty((n, n)), np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            w1[i, j] = b[13] * x6[i, j] + b[11] * x4[i, j] + b[9] * x2[i, j]
+            z1[i, j] = b[12] * x6[i, j] + b[10] * x4[i, j] + b[8] * x2[i, j]
+    tmp, w = np.empty((n, n)), np.empty((n, n))
     _matmul(x6, w1, tmp)
-    w = tmp + b[7] * x6 + b[5] * x4 + b[3] * x2 + b[1] * ident
+    for i in range(n):
+        for j in range(n):
+            eye = 1.0 if i == j else 0.0
+            w[i, j] = tmp[i, j] + b[7] * x6[i, j] + b[5] * x4[i, j] + b[3] * x2[i, j] + b[1] * eye
     u = np.empty((n, n))
     _matmul(x, w, u)
     _matmul(x6, z1, tmp)
-    v = tmp + b[6] * x6 + b[4] * x4 + b[2] * x2 + b[0] * ident
-    num = v + u
-    den = v - u
+    num, den = np.empty((n, n)), np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            eye = 1.0 if i == j else 0.0
+            v = tmp[i, j] + b[6] * x6[i, j] + b[4] * x4[i, j] + b[2] * x2[i, j] + b[0] * eye
+            num[i, j] = v + u[i, j]
+            den[i, j] = v - u[i, j]
     _solve_inplace(den, num)
     r = num
     for _ in range(s):
@@ -383,6 +400,142 @@ def _dlqr_gain(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: float, out:
         out[j] = acc / denom
 
 
+#: The rocking model's state size (c, ċ, a, ȧ, e, ė, ∫c), a compile-time constant for _dlqr_gain7.
+_R = 7
+
+
+@njit(cache=True)
+def _dlqr_gain7(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: float, out: np.ndarray) -> None:
+    """:func:`_dlqr_gain` for the rocking model's seven states: the same iteration, with every loop
+    of a size known when compiling (unrolled and vectorised: about twice as fast), and stopped as soon
+    as H has converged (the last iteration's G and A are not needed)."""
+    n = _R
+    ak, gk, hk = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            ak[i, j] = phi[i, j]
+            gk[i, j] = gamma[i] * gamma[j] / r
+            hk[i, j] = q[i, j]
+    w, rhs = np.empty((n, n)), np.empty((n, 2 * n))
+    t1, t2 = np.empty((n, n)), np.empty((n, n))
+    wa, wg = np.empty((n, n)), np.empty((n, n))
+    for _ in range(100):
+        # W = I + G H
+        for i in range(n):
+            for j in range(n):
+                w[i, j] = 0.0
+            for k in range(n):
+                f = gk[i, k]
+                for j in range(n):
+                    w[i, j] += f * hk[k, j]
+            w[i, i] += 1.0
+            for j in range(n):
+                rhs[i, j] = ak[i, j]
+                rhs[i, n + j] = gk[i, j]
+        # rhs <- W^-1 rhs (partial pivoting, as _solve_inplace)
+        for c in range(n):
+            piv, best = c, abs(w[c, c])
+            for rr in range(c + 1, n):
+                if abs(w[rr, c]) > best:
+                    piv, best = rr, abs(w[rr, c])
+            if piv != c:
+                for j in range(n):
+                    w[c, j], w[piv, j] = w[piv, j], w[c, j]
+                for j in range(2 * _R):
+                    rhs[c, j], rhs[piv, j] = rhs[piv, j], rhs[c, j]
+            inv = 1.0 / w[c, c]
+            for rr in range(c + 1, n):
+                f = w[rr, c] * inv
+                if f != 0.0:
+                    for j in range(c, n):
+                        w[rr, j] -= f * w[c, j]
+                    for j in range(2 * _R):
+                        rhs[rr, j] -= f * rhs[c, j]
+        for c in range(n - 1, -1, -1):
+            inv = 1.0 / w[c, c]
+            for j in range(2 * _R):
+                acc = rhs[c, j]
+                for k in range(c + 1, n):
+                    acc -= w[c, k] * rhs[k, j]
+                rhs[c, j] = acc * inv
+        for i in range(n):
+            for j in range(n):
+                wa[i, j] = rhs[i, j]
+                wg[i, j] = rhs[i, n + j]
+        # H' = H + A^T H W^-1 A
+        for i in range(n):
+            for j in range(n):
+                t1[i, j] = 0.0
+            for k in range(n):
+                f = hk[i, k]
+                for j in range(n):
+                    t1[i, j] += f * wa[k, j]
+        for i in range(n):
+            for j in range(n):
+                t2[i, j] = 0.0
+        for k in range(n):
+            for i in range(n):
+                f = ak[k, i]
+                for j in range(n):
+                    t2[i, j] += f * t1[k, j]
+        change, size = 0.0, 0.0
+        for i in range(n):
+            for j in range(n):
+                v = hk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
+                change = max(change, abs(v - hk[i, j]))
+                size = max(size, abs(v))
+                t1[i, j] = v
+        for i in range(n):
+            for j in range(n):
+                hk[i, j] = t1[i, j]
+        # quadratic convergence: after a change of ε the next is about ε², below float64's resolution
+        if change <= 1e-10 * size:
+            break
+        # G' = G + A W^-1 G A^T
+        for i in range(n):
+            for j in range(n):
+                w[i, j] = 0.0
+            for k in range(n):
+                f = ak[i, k]
+                for j in range(n):
+                    w[i, j] += f * wg[k, j]
+        for i in range(n):
+            for j in range(n):
+                t2[i, j] = 0.0
+            for k in range(n):
+                f = w[i, k]
+                for j in range(n):
+                    t2[i, j] += f * ak[j, k]
+        for i in range(n):
+            for j in range(n):
+                gk[i, j] = gk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
+        # A' = A W^-1 A
+        for i in range(n):
+            for j in range(n):
+                w[i, j] = 0.0
+            for k in range(n):
+                f = ak[i, k]
+                for j in range(n):
+                    w[i, j] += f * wa[k, j]
+        for i in range(n):
+            for j in range(n):
+                ak[i, j] = w[i, j]
+    denom = r
+    pg = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc += hk[i, k] * gamma[k]
+        pg[i] = acc
+    for i in range(n):
+        denom += gamma[i] * pg[i]
+    for j in range(n):
+        acc = 0.0
+        for i in range(n):
+            acc += pg[i] * phi[i, j]
+        out[j] = acc / denom
+
+
 # --- the models (agents.classical.lqr_model) ---------------------------------------------------------------
 @njit(cache=True)
 def _rocking_gain(
@@ -418,7 +571,7 @@ def _rocking_gain(
     q[2, 2] = q[2, 4] = q[4, 2] = q[4, 4] = qs
     q[3, 3] = q[3, 5] = q[5, 3] = q[5, 5] = qsd
     q[5, 5] += 1.0 / rocking**2
-    _dlqr_gain(phi, gamma, q, 1.0 / weights[5] ** 2, out)
+    _dlqr_gain7(phi, gamma, q, 1.0 / weights[5] ** 2, out)
 
 
 @njit(cache=True)
@@ -446,6 +599,24 @@ def _slot(a: int, b: int, c: int, d: int, slots: int) -> int:
 
 
 @njit(cache=True)
+def _gain_slot(keys: np.ndarray, s: np.ndarray, a: int, b: int, c: int, d: int) -> tuple[int, bool]:
+    """The slot of key (a, b, c, d) in the set-associative table ``keys`` and whether it holds it
+    (else: the set's oldest slot, now keyed (a, b, c, d), to be filled)."""
+    h = (a * 73856093) ^ (b * 19349663) ^ (c * 83492791) ^ ((d + 2) * 2654435761)
+    first = ((h & 0x7FFFFFFF) % (keys.shape[0] // _GAIN_WAYS)) * _GAIN_WAYS
+    oldest = first
+    for i in range(first, first + _GAIN_WAYS):
+        if keys[i, 0] == a and keys[i, 1] == b and keys[i, 2] == c and keys[i, 3] == d:
+            return i, True
+        if keys[i, 4] < keys[oldest, 4]:
+            oldest = i
+    keys[oldest, 0], keys[oldest, 1], keys[oldest, 2], keys[oldest, 3] = a, b, c, d
+    keys[oldest, 4] = int(s[_S_NGAIN])
+    s[_S_NGAIN] += 1.0
+    return oldest, False
+
+
+@njit(cache=True)
 def _gain_row(
     p: np.ndarray,
     s: np.ndarray,
@@ -459,13 +630,11 @@ def _gain_row(
     """The cached gain row (7,) for rope length ρ, damping b, weight level and inertia axis (-1: mean)."""
     ib = int(np.rint(damping / 0.002))
     il = int(np.rint(rho * 100.0))
-    i = _slot(il, ib, level, axis, keys.shape[0])
-    if keys[i, 0] != il or keys[i, 1] != ib or keys[i, 2] != level or keys[i, 3] != axis:
+    i, held = _gain_slot(keys, s, il, ib, level, axis)
+    if not held:
         w = p[_P_WEIGHTS + 6 * level : _P_WEIGHTS + 6 * level + 6]
         stiff = s[_S_STIFF + (2 if axis < 0 else axis)]
         _rocking_gain(il / 100.0, s[_S_ATT], stiff, ib * 0.002, p[_P_DT], p[_P_G], w, p[_P_ROCKING], table[i])
-        keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] = il, ib, level, axis
-        s[_S_NGAIN] += 1.0
     return table[i]
 
 
@@ -480,12 +649,10 @@ def _pendulum_row(
     omega2 = (2.0 * math.pi / period) ** 2
     iw = int(np.rint(math.log(omega2) * 1000.0))
     ib = int(np.rint(damping / 0.002))
-    i = _slot(iw, ib, level, 99, keys.shape[0])
-    if keys[i, 0] != iw or keys[i, 1] != ib or keys[i, 2] != level or keys[i, 3] != 99:
+    i, held = _gain_slot(keys, s, iw, ib, level, 99)
+    if not held:
         w = p[_P_WEIGHTS + 6 * level : _P_WEIGHTS + 6 * level + 6]
         _pendulum_gain(math.exp(iw / 1000.0), ib * 0.002, p[_P_DT], w, table[i, :5])
-        keys[i, 0], keys[i, 1], keys[i, 2], keys[i, 3] = iw, ib, level, 99
-        s[_S_NGAIN] += 1.0
     return table[i, :5]
 
 
