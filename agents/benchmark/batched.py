@@ -265,10 +265,13 @@ class BatchedResidual:
     scaled batched policy; with ``clock > 0`` the policy's fifth entry sets each reference's clock
     rate before it acts (:func:`~agents.learning.residual.clock_rate_of`)."""
 
-    def __init__(self, reference: BatchAgent, policy: BatchAgent, scale: float, clock: float) -> None:
+    def __init__(
+        self, reference: BatchAgent, policy: BatchAgent, scale: float, clock: float, base: float = 1.0
+    ) -> None:
         if clock > 0 and not isinstance(reference, BatchedLQR):
             raise ValueError("clock: a clocked residual needs the compiled LQR as its reference")
         self.reference, self.policy, self.scale, self.clock = reference, policy, float(scale), float(clock)
+        self.base = float(base)  # the reference's own clock rate, about which the policy sets it
         self.num_envs = reference.num_envs
 
     def reset(self, mask: np.ndarray | None = None) -> None:
@@ -283,8 +286,7 @@ class BatchedResidual:
         if self.clock > 0:
             assert isinstance(self.reference, BatchedLQR)
             rates = self.reference.clock_rate
-            for i in np.flatnonzero(run):
-                rates[i] = clock_rate_of(correction[i], self.clock)
+            rates[run] = clock_rate_of(correction[run], self.clock, self.base)
             self.reference.set_clock_rate(rates)
         ref = self.reference.act(obs, run)
         out = _check(ref + self.scale * correction[:, :N_JOINTS])
@@ -350,7 +352,8 @@ def batch_agent(agent: Agent, num_envs: int) -> BatchAgent | None:
         clock = float(agent.clock)  # type: ignore[attr-defined]
         if reference is None or policy is None or (clock > 0 and not isinstance(reference, BatchedLQR)):
             return None
-        return BatchedResidual(reference, policy, agent.scale, clock)  # type: ignore[attr-defined]
+        base = float(getattr(agent, "base_rate", 1.0))
+        return BatchedResidual(reference, policy, agent.scale, clock, base)  # type: ignore[attr-defined]
     if module == "agents.learning.clock_schedule" and kind.__name__ == "ScheduledAgent":
         reference = batch_agent(agent.reference, num_envs)  # type: ignore[attr-defined]
         policy = batch_agent(agent.policy, num_envs)  # type: ignore[attr-defined]
