@@ -4,6 +4,8 @@
 * metrics: :mod:`crane_env.metrics` (a property of the task, so it lives with the env);
 * :mod:`.runner`: every agent on the same episodes of every track, on all cores (one episode:
   :mod:`agents.rollout`, re-exported);
+* :mod:`.batched`: the runner's batched path, N episodes of an agent on the native vector env with
+  the records of one episode at a time;
 * :mod:`.report`: results.csv, summary.json / .md, the leaderboard (and the README's);
 * :mod:`.plots`: one figure per track;
 * :mod:`.cli`: ``python -m agents.benchmark``.
