@@ -1,5 +1,7 @@
 """Running agents on tracks: every agent on the same episodes of every track, on all cores with a
-progress bar. One episode is :func:`agents.rollout.run_episode` (re-exported here).
+progress bar. One episode is :func:`agents.rollout.run_episode` (re-exported here); the agents the
+batched path knows run up to :data:`BATCH_SIZE` episodes at once on the native vector env, with the
+same records (:mod:`.batched`).
 
 An episode is ``gymnasium.make(track.id)`` reset with ``seed``; the agent acts on the observation
 (``act(obs, info)``: the info is passed for logging only). The metrics (:mod:`crane_env.metrics`,
