@@ -193,3 +193,32 @@ def test_the_batched_path_refuses_a_mismatched_batch_and_leaves_unknown_agents_t
         )
     with pytest.raises(ValueError, match="observation"):
         SB3Agent(runs["plain_ppo"]).act_batch(np.zeros(OBSERVATION.size))
+
+
+def _load_zvd(name: str) -> Any:
+    """A custom loader (module level, as the runner's worker processes need): zvd under any name."""
+    agent = agents.load_agent("zvd")
+    agent.name = name
+    return agent
+
+
+def test_a_custom_loaders_agents_run_batched_too_unless_asked_not_to(monkeypatch: pytest.MonkeyPatch) -> None:
+    """e.g. select_checkpoint's candidates: batched whatever the loader, with the same records as
+    ``batched=False``, one episode at a time."""
+    from agents.benchmark import runner
+
+    calls: list[int] = []
+    original = runner.run_batched
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(runner, "run_batched", spy)
+    tracks = list(TRACKS)[:2]
+    kwargs: dict[str, Any] = {"workers": 1, "progress": False, "env_kwargs": STEPS, "loader": _load_zvd}
+    batched = run(["candidate"], tracks, SEEDS, **kwargs)
+    assert len(calls) == len(tracks)
+    alone = run(["candidate"], tracks, SEEDS, batched=False, **kwargs)
+    assert len(calls) == len(tracks)
+    _assert_same(batched, alone, exact=True)

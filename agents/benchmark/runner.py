@@ -89,12 +89,13 @@ def _run_chunk(
     loader: Callable[[str], Agent],
     env_kwargs: Mapping[str, Any],
     batched: bool = False,
+    registry: bool = False,
 ) -> list[EpisodeRecord]:
     import gymnasium as gym
 
     import crane_env  # noqa: F401  (registers the tracks)
 
-    if batched and agent_spec in BATCHED_LQR:  # no Python agent needed
+    if batched and registry and agent_spec in BATCHED_LQR:  # the registry's preset: no Python agent needed
         config = LQR_PRESETS[BATCHED_LQR[agent_spec]]
         return run_episodes_batched(
             track.id, config, seeds, track=track.name, agent_name=agent_spec, env_kwargs=env_kwargs
@@ -123,6 +124,7 @@ def run(
     progress: bool = True,
     loader: Callable[[str], Agent] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
+    batched: bool = True,
 ) -> list[EpisodeRecord]:
     """Run every agent on every track's episodes ``seeds`` (the same episodes for every agent).
 
@@ -134,19 +136,20 @@ def run(
         workers: processes (default: one per core; 1 runs in this process).
         progress: show a tqdm bar over episodes.
         loader: how to load an agent from its name (default :func:`agents.load_agent`; must be
-            picklable when ``workers > 1``). With the default, every agent the batched path knows
-            (:func:`.batched.batch_agent`: the classical controllers, the trained policies, their
-            residuals and clock schedules) runs each chunk of seeds (up to :data:`BATCH_SIZE`) as one
-            batch on the native vector env (:func:`.batched.run_batched`), with the same records;
-            any other one episode at a time.
+            picklable when ``workers > 1``).
         env_kwargs: options on top of every track's (e.g. a sweep trial's wind level).
+        batched: every agent the batched path knows (:func:`.batched.batch_agent`: the classical
+            controllers, the trained policies, their residuals and clock schedules, whatever the
+            loader) runs each chunk of seeds (up to :data:`BATCH_SIZE`) as one batch on the native
+            vector env (:func:`.batched.run_batched`), with the same records (the LQR's to the
+            compiled kernel's rounding); any other agent, or all with False, one episode at a time.
 
     Returns:
         the records, ordered by track, agent, then seed.
     """
     if not agents or not tracks or not seeds:
         raise ValueError("run: needs at least one agent, track and seed")
-    batched = loader is None  # the registry's LQR presets: stepped as one compiled batch per chunk
+    registry = loader is None  # the registry's LQR presets need no Python agent loaded
     agents = list(dict.fromkeys(agents))  # twice would run each episode twice into one row
     if loader is None:
         from ..registry import load_agent
@@ -171,12 +174,12 @@ def run(
         if n_workers == 1:
             for k, (a, t, s) in enumerate(jobs):
                 bar.set_postfix_str(f"{a} / {t.name}", refresh=False)
-                done[k] = _run_chunk(a, t, s, loader, kwargs, batched)
+                done[k] = _run_chunk(a, t, s, loader, kwargs, batched, registry)
                 bar.update(len(s))
         else:
             with ProcessPoolExecutor(n_workers, initializer=_worker_init) as pool:
                 futures = {
-                    pool.submit(_run_chunk, a, t, s, loader, kwargs, batched): k
+                    pool.submit(_run_chunk, a, t, s, loader, kwargs, batched, registry): k
                     for k, (a, t, s) in enumerate(jobs)
                 }
                 for f in as_completed(futures):
