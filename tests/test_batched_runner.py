@@ -191,6 +191,10 @@ def test_the_batched_path_refuses_a_mismatched_batch_and_leaves_unknown_agents_t
         run_batched(
             "CraneWind-v0", batch_agent(agents.load_agent("zv"), 3), [1, 2], track="paper", agent_name="zv"
         )
+    with pytest.raises(ValueError, match="env_id"):
+        run_batched(
+            "CraneWindMixture-v0", batch_agent(agents.load_agent("zv"), 2), [1, 2], track="m", agent_name="zv"
+        )
     with pytest.raises(ValueError, match="observation"):
         SB3Agent(runs["plain_ppo"]).act_batch(np.zeros(OBSERVATION.size))
 

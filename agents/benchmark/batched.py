@@ -386,6 +386,8 @@ def run_batched(
     if agent.num_envs != n:
         raise ValueError(f"agent: a batch of {agent.num_envs} for {n} seeds")
     spec = gym.spec(env_id)
+    if spec.vector_entry_point != _VECTOR_ENV:
+        raise ValueError(f"env_id: {env_id!r} is not a CraneWind track (its vector env is not {_VECTOR_ENV})")
     kwargs = {**dict(spec.kwargs), **dict(env_kwargs or {})}
     if spec.max_episode_steps is not None:
         kwargs.setdefault("max_episode_steps", spec.max_episode_steps)
@@ -430,6 +432,7 @@ def run_batched(
         venv.close()
 
 
+_VECTOR_ENV = "crane_env.envs.crane_wind_vector:CraneWindVectorEnv"
 _SAMPLED = ("time", "load_com", "sway_angle", "target", "time_bound", "failure")
 
 
