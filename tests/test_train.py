@@ -389,8 +389,7 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     meta = json.loads((run / "run.json").read_text())
     assert len(meta["observation_names"]) == OBSERVATION.size and meta["training_seeds"][0] >= 1_000_000
     assert all(
-        (-best["success_rate"], best["median_settle_excess"])
-        <= (-s["success_rate"], s["median_settle_excess"])
+        (-best["success_rate"], best["track_settle_excess"]) <= (-s["success_rate"], s["track_settle_excess"])
         for s in selection["scores"]
     )
     agent = agents.load_agent(shipped)
@@ -572,3 +571,28 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
 def test_max_minutes_must_be_positive(tmp_path: Path) -> None:
     res = _run("--max-minutes", "0", "--out", str(tmp_path / "x"))
     assert res.returncode == 2 and "--max-minutes" in res.stderr
+
+
+def test_selection_ranks_by_the_tracks_medians_not_a_median_pooled_over_tracks() -> None:
+    """A checkpoint slower on every track can have the lower pooled median (the tracks' settle excesses
+    differ in scale); ``track_settle_excess``, the mean of the per-track medians, ranks it last."""
+    from types import SimpleNamespace
+
+    from agents.learning.select_checkpoint import score
+
+    def records(excess_by_track: dict[str, list[float]]) -> list[SimpleNamespace]:
+        return [
+            SimpleNamespace(
+                track=t,
+                metrics=SimpleNamespace(
+                    success=True, settle_excess=e, final_error=0.01, residual_amplitude=0.02
+                ),
+            )
+            for t, values in excess_by_track.items()
+            for e in values
+        ]
+
+    fast = score(records({"paper": [1.0, 1.0, 1.0], "storm": [4.0, 4.0, 4.0, 4.0, 4.0]}))
+    slow = score(records({"paper": [1.5, 1.5, 1.5, 1.5, 1.5], "storm": [4.5, 4.5, 4.5]}))
+    assert slow["median_settle_excess"] < fast["median_settle_excess"]  # pooled: misleading
+    assert fast["track_settle_excess"] == 2.5 and slow["track_settle_excess"] == 3.0

@@ -24,6 +24,8 @@ import numpy as np
 
 __all__ = ["main", "plot_learning_curves", "plot_selection_curves"]
 
+#: select_checkpoint's ranking settle excess (the mean of the tracks' medians); older files have the pooled one
+_EXCESS = "track_settle_excess"
 #: (colour, line style) of the reference lines, in the order given
 _REFERENCE_STYLES = [("k", "--"), ("tab:red", ":"), ("tab:gray", "-.")]
 
@@ -164,20 +166,28 @@ def plot_selection_curves(selections: list[Path], out: Path, title: str | None =
         steps = np.array([s["steps"] for s in scores], dtype=float)
         label = path.parent.name
         success = 100 * np.array([s["success_rate"] for s in scores])
-        excess = np.array([s["median_settle_excess"] for s in scores], dtype=float)
+        excess = np.array([s.get(_EXCESS, s["median_settle_excess"]) for s in scores], dtype=float)
         (line,) = ax_s.plot(steps, success, "o-", ms=3, label=label)
         ax_t.plot(steps, excess, "o-", ms=3, color=line.get_color(), label=label)
         best = data["best"]
         ax_s.plot([best["steps"]], [100 * best["success_rate"]], "*", ms=12, color=line.get_color())
-        ax_t.plot([best["steps"]], [best["median_settle_excess"]], "*", ms=12, color=line.get_color())
+        ax_t.plot(
+            [best["steps"]],
+            [best.get(_EXCESS, best["median_settle_excess"])],
+            "*",
+            ms=12,
+            color=line.get_color(),
+        )
         for ref, (color, ls) in zip(data.get("against", []), _REFERENCE_STYLES * 4):
             if ref["agent"] in lines_done:
                 continue
             lines_done.add(ref["agent"])
             ax_s.axhline(100 * ref["success_rate"], color=color, ls=ls, lw=1.2, label=ref["agent"])
-            ax_t.axhline(ref["median_settle_excess"], color=color, ls=ls, lw=1.2, label=ref["agent"])
+            ax_t.axhline(
+                ref.get(_EXCESS, ref["median_settle_excess"]), color=color, ls=ls, lw=1.2, label=ref["agent"]
+            )
     ax_s.set_ylabel("strict success, %")
-    ax_t.set_ylabel("median settle excess t_s − T*, s")
+    ax_t.set_ylabel("settle excess t_s − T*, s (track medians' mean)")
     for ax in (ax_s, ax_t):
         ax.set_xlabel("environment steps")
         ax.grid(alpha=0.3)

@@ -4,7 +4,9 @@
 
 Every checkpoint (and the run's final model) is scored on the same episodes of every track (``--tracks``,
 default all four) with the strict metrics; the winner has the highest success rate over all of them,
-then the lowest median settle excess t_s − T*, then the lowest median final error. Selection uses
+then the lowest settle excess t_s − T* as the mean over tracks of each track's median (the targets
+are per track; a median pooled over tracks mixes their different distributions and can rank a
+checkpoint that is slower on every track first), then the lowest median final error. Selection uses
 selection seeds only (1000–1999, docs/model.md §9): a seed in the evaluation range is refused, so that no
 choice between models ever looks at the episodes the benchmark reports. The winner's model, its VecNormalize statistics and the run's
 ``run.json`` are copied to ``--out`` with a ``selection.json`` that lists every score, each file
@@ -90,12 +92,19 @@ def candidates(run: Path) -> list[tuple[int, Path, Path | None]]:
 
 
 def score(records: Sequence[EpisodeRecord]) -> dict[str, float]:
-    """Success rate, median settle excess t_s − T* (s; inf if none succeeded), median final error and
-    median residual oscillation (m), over all the records (every track)."""
+    """Success rate, median settle excess t_s − T* (s; inf if none succeeded) pooled over all the
+    records and ``track_settle_excess``, the mean over tracks of each track's median (s; inf if a track
+    has no success), median final error and median residual oscillation (m), over all the records
+    (every track)."""
     excess = [r.metrics.settle_excess for r in records if r.metrics.success]
+    per_track = []
+    for track in dict.fromkeys(r.track for r in records):
+        ok = [r.metrics.settle_excess for r in records if r.track == track and r.metrics.success]
+        per_track.append(statistics.median(ok) if ok else math.inf)
     return {
         "success_rate": sum(r.metrics.success for r in records) / len(records),
         "median_settle_excess": statistics.median(excess) if excess else math.inf,
+        "track_settle_excess": sum(per_track) / len(per_track),
         "median_final_error": statistics.median(r.metrics.final_error for r in records),
         "median_residual_amplitude": statistics.median(r.metrics.residual_amplitude for r in records),
     }
@@ -208,17 +217,19 @@ def main(argv: list[str] | None = None) -> int:
     compared = [{"agent": name, **score([r for r in records if r.agent == name])} for name in against]
     for s in compared:
         print(
-            f"{s['agent']:>16}: success {s['success_rate']:.0%}, settle excess {s['median_settle_excess']:.1f} s, "
+            f"{s['agent']:>16}: success {s['success_rate']:.0%}, settle excess {s['track_settle_excess']:.2f} s "
+            f"(track medians' mean; pooled {s['median_settle_excess']:.1f} s), "
             f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
         )
     for (steps, model, _), spec in zip(found, specs):
         s = {"steps": steps, "model": str(model), **score([r for r in records if r.agent == spec])}
         scores.append(s)
         print(
-            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle excess {s['median_settle_excess']:.1f} s, "
+            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle excess {s['track_settle_excess']:.2f} s "
+            f"(pooled {s['median_settle_excess']:.1f} s), "
             f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
         )
-    best = min(scores, key=lambda s: (-s["success_rate"], s["median_settle_excess"], s["median_final_error"]))
+    best = min(scores, key=lambda s: (-s["success_rate"], s["track_settle_excess"], s["median_final_error"]))
     args.out.mkdir(parents=True, exist_ok=True)
     stats = next(st for steps, m, st in found if str(m) == best["model"])
     if stats is not None:
