@@ -86,6 +86,8 @@ SHIPPED_CONFIGS = {
     "sac": ("sac.yml", "CraneWindMixture-v0"),
     "ppo_plain": ("ppo_plain.yml", "CraneWindMixture-v0"),
 }
+#: what each shipped model is: a per-step residual on lqr_fast, a clock schedule of it, or plain
+SHIPPED_KINDS = {"ppo": "residual", "sac": "schedule", "ppo_plain": "plain"}
 
 
 @pytest.mark.parametrize("name", agents.TRAINED_NAMES)
@@ -94,18 +96,28 @@ def test_shipped_models_load_and_act(name: str) -> None:
     infos = _episode(agent, steps=100)
     assert len(infos) > 1
     meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
-    # the generalists (issue #12): trained on every track; ppo and sac are clock schedules of lqr_fast
-    # (since 2026-12-17, session 8: the policy sets the LQR's clock once per episode), the plain one
-    # is the policy alone
+    # the generalists: trained on every track; ppo and sac are per-step residuals on lqr_fast with its
+    # clock (since 2026-12-21; clock schedules before), the plain one is the policy alone
     from agents.learning.clock_schedule import ScheduledAgent
+    from agents.learning.residual import ResidualAgent
 
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
-    assert not meta.get("residual")
-    if name == "ppo_plain":
-        assert not meta.get("schedule") and not isinstance(agent, ScheduledAgent)
+    kind = SHIPPED_KINDS[name]
+    if kind == "plain":
+        assert not meta.get("schedule") and not meta.get("residual")
+        assert not isinstance(agent, (ScheduledAgent, ResidualAgent))
+    elif kind == "residual":
+        assert not meta.get("schedule")
+        assert meta["residual"] == {"reference": "lqr_fast", "scale": 0.1, "clock": 0.3}
+        assert isinstance(agent, ResidualAgent) and agent.clock == 0.3  # load_agent built it so
+        assert agent.reference.name == "lqr_fast" and agent.base_rate == 1.1
+        assert meta["hyperparams"]["vec_env_wrapper"][1] == {
+            "agents.learning.settle_reward.SettleTimeRewardVecEnv": {"failure_penalty": 100.0}
+        }
     else:
+        assert not meta.get("residual")
         assert meta["schedule"] == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
-        assert isinstance(agent, ScheduledAgent) and agent.clock == 0.3  # load_agent built it so
+        assert isinstance(agent, ScheduledAgent) and agent.clock == 0.3
         assert agent.reference.name == "lqr_fast"
     # the shipped YAML reproduces the shipped run's configuration (train.py --config, rl-zoo3 --conf-file)
     from agents.learning import training
@@ -116,7 +128,8 @@ def test_shipped_models_load_and_act(name: str) -> None:
     # (train.py now passes a copy); it is SAC's default, so the configuration is the same
     if recorded.get("policy_kwargs", {}).get("use_sde") is False:
         recorded["policy_kwargs"] = {k: v for k, v in recorded["policy_kwargs"].items() if k != "use_sde"}
-    assert meta["config"].startswith("agents/hyperparams/")  # portable: no machine's absolute path
+    # portable: no machine's absolute path (the runs before agents/ had subpackages: agents/hyperparams/)
+    assert meta["config"].startswith(("agents/hyperparams/", "agents/learning/hyperparams/"))
     # the wrapper's module as it is named since agents/ has subpackages
     for wrapper in recorded.get("env_wrapper", []):
         wrapper["agents.learning.clock_schedule.ClockScheduleEnv"] = wrapper.pop(

@@ -228,25 +228,26 @@ def test_schedule_of_reads_rl_zoo3s_env_wrapper_and_refuses_what_it_does_not_kno
 
 
 def test_train_py_trains_a_schedule_and_load_agent_rebuilds_it(tmp_path: Path) -> None:
-    """A short run of the shipped file (ppo.yml's CraneWindMixture-v0 block, train.py's default for
-    --algo ppo): run.json records the shipped ppo's configuration, the schedule and the control steps
-    (the env-steps behind the decisions), and the loaded agent is the LQR on the rate its policy picks."""
-    from agents.learning.training import main
+    """A short run of the schedule's file (experiments/hyperparams/ppo_schedule.yml, the block of the
+    ppo shipped until 2026-12-21): run.json records that configuration, the schedule and the control
+    steps (the env-steps behind the decisions), and the loaded agent is the LQR on the rate its policy
+    picks."""
+    from agents.learning.training import load_hyperparams, main
 
     out = tmp_path / "run"
+    config = Path(__file__).resolve().parents[1] / "experiments" / "hyperparams" / "ppo_schedule.yml"
     code = main(
         [
-            "--algo", "ppo", "--env", "CraneWindMixture-v0", "--timesteps", "16", "--n-envs", "2",
+            "--algo", "ppo", "--config", str(config), "--env", "CraneWindMixture-v0", "--timesteps", "16", "--n-envs", "2",
             "--out", str(out), "--eval-freq", "1000", "--eval-episodes", "1", "--checkpoint-freq", "1000",
             "--override", '{"n_steps": 8, "batch_size": 8}', "--no-progress",
         ]
     )  # fmt: skip
     assert code == 0
     meta = json.loads((out / "run.json").read_text())
-    shipped = json.loads((agents.MODELS_DIR / "ppo" / "run.json").read_text())["hyperparams"]
-    (wrapper,) = shipped.pop("env_wrapper")  # named by its module before agents/ had subpackages
-    shipped["env_wrapper"] = [{WRAPPER: wrapper["agents.clock_schedule.ClockScheduleEnv"]}]
-    assert meta["hyperparams"] == {**shipped, "n_steps": 8, "batch_size": 8}  # the shipped run's, overridden
+    block = load_hyperparams(config, "CraneWindMixture-v0")
+    assert meta["hyperparams"] == {**block, "n_steps": 8, "batch_size": 8}  # the file's block, overridden
+    assert block["env_wrapper"] == [{WRAPPER: {"reference": "lqr_fast", "clock": 0.3, "period": 0}}]
     assert meta["schedule"] == {"reference": "lqr_fast", "clock": 0.3, "period": 0}
     assert meta["final_timesteps"] == 16
     assert meta["control_steps"] >= 16 * 100  # every decision ran an episode of hundreds of steps

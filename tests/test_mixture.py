@@ -24,7 +24,7 @@ HYPERPARAMS = training.HYPERPARAMS
 EXPERIMENTS = ROOT / "experiments" / "hyperparams"
 #: every CraneWindMixture-v0 configuration, shipped and tried, with its kind
 GENERALIST_CONFIGS = {
-    "ppo.yml": (HYPERPARAMS / "ppo.yml", "schedule"),  # the shipped ppo
+    "ppo.yml": (HYPERPARAMS / "ppo.yml", "settle"),  # the shipped ppo
     "sac.yml": (HYPERPARAMS / "sac.yml", "schedule"),  # the shipped sac
     "ppo_plain.yml": (HYPERPARAMS / "ppo_plain.yml", "plain"),  # the shipped ppo_plain
     "ppo_generalist.yml": (EXPERIMENTS / "ppo_generalist.yml", "residual"),
@@ -34,6 +34,9 @@ GENERALIST_CONFIGS = {
     "ppo_clock_generalist_lr3.yml": (EXPERIMENTS / "ppo_clock_generalist_lr3.yml", "clocked"),
     "ppo_clock_generalist_sde.yml": (EXPERIMENTS / "ppo_clock_generalist_sde.yml", "clocked"),
     "ppo_schedule_paired.yml": (EXPERIMENTS / "ppo_schedule_paired.yml", "paired"),
+    "ppo_schedule.yml": (EXPERIMENTS / "ppo_schedule.yml", "schedule"),  # shipped as ppo until 2026-12-21
+    "sac_schedule.yml": (EXPERIMENTS / "sac_schedule.yml", "schedule"),  # shipped as sac until 2026-12-21
+    "ppo_settle_residual_lr1e4.yml": (EXPERIMENTS / "ppo_settle_residual_lr1e4.yml", "settle"),
     "sac_schedule_paired.yml": (EXPERIMENTS / "sac_schedule_paired.yml", "paired"),
 }
 
@@ -187,6 +190,9 @@ def test_generalist_configs_load_and_name_only_known_keys(name: str) -> None:
         assert training.schedule_of(hp) == {"reference": "lqr_fast", "clock": 0.3, "period": 0, **paired}
     elif kind == "plain":
         assert residual is None and training.schedule_of(hp) is None
+    elif kind == "settle":  # the per-step residuals on the compiled lqr_fast, trained on the settle time
+        assert residual == {"reference": "lqr_fast", "scale": 0.1, "clock": 0.3}
+        assert training.settle_of(hp) == {"failure_penalty": 100.0} and training.schedule_of(hp) is None
     elif kind == "clocked":  # the clocked residuals: on the LQR, which has a clock
         assert residual == {"reference": "lqr", "scale": 0.1, "clock": 0.5}
     else:
@@ -236,8 +242,9 @@ _ZooLoader.add_constructor(
 #: block of every shipped file, and two experiments for the residual wrapper (plain and clocked); a
 #: schedule's step is a whole episode
 ZOO_RUNS: dict[tuple[Path, str], tuple[int, dict[str, int], tuple[int, ...]]] = {
-    (HYPERPARAMS / "ppo.yml", "CraneWind-v0"): (512, {}, (4,)),
-    (HYPERPARAMS / "ppo.yml", "CraneWindMixture-v0"): (16, {}, (1,)),  # the clock schedule: the clock alone
+    (HYPERPARAMS / "ppo.yml", "CraneWind-v0"): (512, {"batch_size": 256}, (5,)),  # the residual: 4 joints + the clock
+    (HYPERPARAMS / "ppo.yml", "CraneWindMixture-v0"): (512, {"batch_size": 256}, (5,)),
+    (EXPERIMENTS / "ppo_schedule.yml", "CraneWindMixture-v0"): (16, {}, (1,)),  # a schedule: the clock alone
     (HYPERPARAMS / "sac.yml", "CraneWind-v0"): (64, {"buffer_size": 1000, "learning_starts": 32}, (4,)),
     (HYPERPARAMS / "sac.yml", "CraneWindMixture-v0"): (8, {"learning_starts": 4}, (1,)),
     (HYPERPARAMS / "ppo_plain.yml", "CraneWindMixture-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),

@@ -14,6 +14,7 @@ import time
 import zipfile
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
@@ -95,8 +96,9 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
         "env_id": "CraneWind-v0",
     }
     assert list((out / "tb").rglob("events.out.tfevents.*"))  # TensorBoard logs
-    agent = agents.load_agent(out)
-    action = agent.act(np.zeros(OBSERVATION.size, np.float32), {})
+    agent = agents.load_agent(out)  # ppo.yml's quick start is a residual on lqr_fast: a real observation
+    obs, info = gym.make("CraneWind-v0").reset(seed=1000)
+    action = agent.act(obs, info)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
 
 
@@ -127,7 +129,8 @@ def test_same_seed_same_model(tmp_path: Path) -> None:
         assert res.returncode == 0, res.stderr[-2000:]
         runs.append(agents.load_agent(out / "final_model.zip"))
     obs = np.linspace(-1, 1, OBSERVATION.size).astype(np.float32)
-    assert np.array_equal(runs[0].act(obs, {}), runs[1].act(obs, {}))
+    policies = [getattr(r, "policy", r) for r in runs]  # the quick start is a residual: its policies
+    assert np.array_equal(policies[0].act(obs, {}), policies[1].act(obs, {}))
 
 
 def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:

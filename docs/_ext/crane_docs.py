@@ -191,8 +191,12 @@ def shipped_models() -> str:
             chosen = f"{at}, best of {len(sel.get('scores', ()))}"
             score = (
                 f"{best['success_rate']:.0%} of {n} (seeds {first}–{last} × {n_tracks} tracks); "
-                f"median settle excess {_seconds(best.get('median_settle_excess'))}; "
-                f"median final error {best['median_final_error']:.3f} m"
+                + (
+                    f"settle excess {_seconds(best['track_settle_excess'])} (mean of the tracks' medians); "
+                    if "track_settle_excess" in best
+                    else f"median settle excess {_seconds(best.get('median_settle_excess'))}; "
+                )
+                + f"median final error {best['median_final_error']:.3f} m"
             )
         else:
             chosen = score = "—"
@@ -229,7 +233,7 @@ def _todays_command(run: dict[str, Any]) -> str | None:
         for block in yaml.safe_load(path.read_text()) or {}:
             if training.load_hyperparams(path, block) != recorded:
                 continue
-            args = re.sub(r"--config \S+ ?", "", run["command"]).split()
+            args = re.sub(r"--(config|env) \S+ ?", "", run["command"]).split()
             extra = [] if path.name == f"{run['algo']}.yml" else ["--config", path.name]
             if block != "CraneWind-v0":
                 extra += ["--env", block]
