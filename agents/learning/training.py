@@ -22,7 +22,9 @@ what is shipped: ``ppo.yml`` and ``sac.yml`` (a ``CraneWind-v0`` block, the pape
 tried and not shipped are in the repository's ``experiments/hyperparams/``. Every key of a block is one
 rl-zoo3 knows, so ``python -m rl_zoo3.train --conf-file`` reads the same files. The training-only
 aids of a plain per-step policy are rl-zoo3 keys too: ``callback`` names
-:class:`~agents.learning.log_std_schedule.LogStdSchedule` (an exploration schedule) and
+:class:`~agents.learning.log_std_schedule.LogStdSchedule` (an exploration schedule) or
+:class:`~agents.learning.start_curriculum.StartCurriculum` (a curriculum over the paper move's
+distance: episodes start nearer the target early in the run), and
 ``vec_env_wrapper`` names :class:`~agents.learning.progress_shaping.ProgressShapingVecEnv`
 (potential-based shaping of the training batch's reward; the evaluation keeps the env's own).
 
@@ -80,7 +82,10 @@ RESIDUAL_WRAPPER = "agents.learning.residual.ResidualVecEnv"
 SHAPING_WRAPPER = "agents.learning.progress_shaping.ProgressShapingVecEnv"
 #: The training-only callbacks a block's ``callback`` key (rl-zoo3's) may name, with their keyword
 #: arguments; they see the model, not the evaluation.
-CALLBACKS = ("agents.learning.log_std_schedule.LogStdSchedule",)
+CALLBACKS = (
+    "agents.learning.log_std_schedule.LogStdSchedule",
+    "agents.learning.start_curriculum.StartCurriculum",
+)
 #: Threads of the vector env's numba kernel during training: one, chosen on purpose (the other core
 #: runs the update; under load the measured default falls back to one anyway,
 #: ``benchmarks/bench_training.py``). A block's ``env_kwargs: {num_threads: k}`` overrides it.

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numba
@@ -234,6 +234,11 @@ class CraneWindVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._renderers: list[Any] = []
         self._step_batch = batch_stepper(n, self.num_threads)
+        #: Optional hook, None by default: called with a sub-environment's index at each of its
+        #: autoresets, it returns the EnvOptions (or None: :attr:`options`) that sub-environment's next
+        #: episode is drawn with. A training-only curriculum sets it
+        #: (:class:`agents.learning.start_curriculum.StartCurriculum`); ``reset()`` never calls it.
+        self.autoreset_options: Callable[[int], EnvOptions | None] | None = None
 
     # --- resets --------------------------------------------------------------------------------
     def _reset_many(self, indices: np.ndarray, options: Sequence[Any] | None = None) -> None:
@@ -241,12 +246,17 @@ class CraneWindVectorEnv(VectorEnv):
         its already validated options) and start them with one kernel call. An invalid initial state
         (a strong updraft can slacken the rope at t = 0) is not an error: that sub-environment's info
         names the failure and its first step ends the episode with it."""
+        hook = self.autoreset_options if options is None else None
         for j, i in enumerate(indices):
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
-            self._start_episode(i, draw_episode(rng, self.options if options is None else options[j]))
+            if options is not None:
+                episode_options = options[j]
+            else:
+                episode_options = (hook(int(i)) if hook is not None else None) or self.options
+            self._start_episode(i, draw_episode(rng, episode_options))
         self._start(indices)
 
     def _start_episode(self, i: int, ep: Episode) -> None:

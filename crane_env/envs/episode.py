@@ -34,6 +34,7 @@ __all__ = [
     "check_seed",
     "draw_episode",
     "paper_end_pose",
+    "with_paper_start",
 ]
 
 SCENARIOS = ("paper", "pick_and_place")
@@ -490,6 +491,44 @@ def _fixed_part(
     bound = point_time_bound(start, target, crane, load).time
     model = pack_model(load, crane, relative_wind=options.relative_wind)
     return start, target_pose, target, _episode_array(model, target, target_pose, bound), bound
+
+
+def with_paper_start(options: EnvOptions, start_pose: Any) -> EnvOptions:
+    """A copy of ``options`` (the paper scenario with its fixed load) whose episodes start at
+    ``start_pose`` (φ rad, r m, θ rad, ρ m; the load hanging at rest below the tip) instead of the
+    crane's start pose, with the same target and target pose; T* is that of the new start. The other
+    fields, the wind draws and the reward are the options' own. For training curricula
+    (:class:`agents.learning.start_curriculum.StartCurriculum`); the registered tracks never use it.
+    ValueError naming ``start_pose`` for a pose that is not four finite numbers within the joint
+    limits or hangs the box at or below the ground, or naming ``scenario`` for other options."""
+    if options.scenario != "paper" or options.randomize_load:
+        raise ValueError(
+            f"scenario: a moved start needs the paper scenario with its fixed load, got {options.scenario!r} "
+            f"with randomize_load={options.randomize_load}"
+        )
+    pose = np.array(start_pose, dtype=float)
+    if pose.shape != (4,) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"start_pose: expected four finite numbers (φ, r, θ, ρ), got {start_pose!r}")
+    crane, load = options.crane_params, options.load_params
+    lim = crane.limits
+    if np.any(pose < lim[:, 0]) or np.any(pose > lim[:, 1]):
+        raise ValueError(f"start_pose: {pose.tolist()} lies outside the joint limits {lim.tolist()}")
+    bottom = float(_hanging_com(pose, crane, load)[2]) - load.height / 2
+    if bottom <= 0.0:
+        raise ValueError(f"start_pose: {pose.tolist()} hangs the box {-bottom:.2f} m into the ground")
+    _, target_pose, target, _, _ = options.paper_fixed_part
+    bound = point_time_bound(pose, target, crane, load).time
+    model = pack_model(load, crane, relative_wind=options.relative_wind)
+    out = replace(options)
+    # the cached property, filled in: draw_episode reads the paper scenario's start from it
+    out.__dict__["paper_fixed_part"] = (
+        pose,
+        target_pose,
+        target,
+        _episode_array(model, target, target_pose, bound),
+        bound,
+    )
+    return out
 
 
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:

@@ -1,0 +1,179 @@
+"""A training-only curriculum over the task distance on the paper track: episodes start on the line
+from the target pose to the paper's start pose, near the target at first, then further out.
+
+The paper move starts 15 m from its target, and a plain policy that has never held the load at the
+target must find it by exploring from 15 m away. Here each training episode's start pose is
+
+    q0(α) = q* + α · (q_paper − q*)
+
+(joint space: slew, telescope, luff, winch; q* the target pose, q_paper the paper's start pose), the
+load hanging at rest below the boom tip as at every start. α is drawn per episode, per
+sub-environment: with probability ``task_share`` α = 1 (the paper move itself, so the real task is
+always in the batch), else uniform on [0, α_max], where α_max grows linearly from ``start`` at
+``begin`` to 1 at ``finish`` (fractions of the run: its steps, or the wall-time budget of
+``--max-minutes`` if that is further along, as :class:`~agents.learning.log_std_schedule.LogStdSchedule`).
+α is rounded to a grid of ``levels`` steps, so each level's options are built (and validated) once.
+
+Training only: it sets the training batch's
+:attr:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv.autoreset_options` hook, which draws the
+sub-environments' next episodes at their autoresets. The target, the wind, the reward and the
+episode length are the env's own; the evaluation env (train.py's best-model selection) and the
+benchmark run the paper move unchanged. rl-zoo3's ``callback`` key of a YAML block names it::
+
+    callback:
+      - agents.learning.start_curriculum.StartCurriculum: {start: 0.1, begin: 0.0, finish: 0.6, task_share: 0.25}
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+__all__ = ["StartCurriculum", "alpha_max_at", "start_pose_at"]
+
+
+def alpha_max_at(progress: float, start: float, begin: float, finish: float) -> float:
+    """The largest start fraction α_max (-) at ``progress`` (fraction of the run done, 0–1): ``start``
+    until ``begin``, linear to 1 at ``finish``, 1 after."""
+    if progress <= begin:
+        return start
+    if progress >= finish:
+        return 1.0
+    return start + (1.0 - start) * (progress - begin) / (finish - begin)
+
+
+def start_pose_at(alpha: float, target_pose: np.ndarray, paper_start: np.ndarray) -> np.ndarray:
+    """The start pose (φ rad, r m, θ rad, ρ m) a fraction ``alpha`` (0: the target pose, 1: the
+    paper's start pose) of the way from the target pose to the paper's start, joint by joint."""
+    target_pose = np.asarray(target_pose, dtype=float)
+    return target_pose + float(alpha) * (np.asarray(paper_start, dtype=float) - target_pose)
+
+
+def _fraction(value: Any, name: str, low: float = 0.0, high: float = 1.0) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name}: expected a number in [{low}, {high}], got {value!r}")
+    return float(value)
+
+
+class StartCurriculum(BaseCallback):
+    """Draw each training episode's start pose nearer the target early in the run (module docstring).
+
+    Args:
+        start: α_max at the beginning (0–1; 0 starts every non-task episode at the target).
+        begin, finish: where α_max starts growing and where it reaches 1, as fractions of the run
+            (0 <= begin < finish <= 1).
+        task_share: the probability (0–1) that an episode is the paper move itself (α = 1).
+        levels: the grid of α (an integer >= 1: α in {0, 1/levels, ..., 1}).
+        seed: the seed of the curriculum's own draws (so a run's sequence of start poses repeats).
+
+    ValueError naming the argument for an invalid one; at the start of training, ValueError if the
+    training batch is not a native paper-track batch (the hook lives there), or if a start pose on the
+    line would not hang the load clear of the ground.
+    """
+
+    def __init__(
+        self,
+        start: float = 0.1,
+        begin: float = 0.0,
+        finish: float = 0.6,
+        task_share: float = 0.25,
+        levels: int = 20,
+        seed: int = 0,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        self.start = _fraction(start, "start")
+        self.begin = _fraction(begin, "begin")
+        self.finish = _fraction(finish, "finish")
+        if not self.begin < self.finish:
+            raise ValueError(f"begin, finish: expected 0 <= begin < finish <= 1, got {begin} and {finish}")
+        self.task_share = _fraction(task_share, "task_share")
+        if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+            raise ValueError(f"levels: expected an integer >= 1, got {levels!r}")
+        self.levels = levels
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {seed!r}")
+        self.rng = np.random.default_rng(seed)
+        #: α_max now (-)
+        self.alpha_max = self.start
+        #: the fraction (0-1) of the run's wall-time budget spent, or None (steps alone); train.py sets it
+        self.clock: Callable[[], float] | None = None
+        self._options: list[Any] = []
+        self.drawn = np.zeros(levels + 1, dtype=np.int64)  # episodes started per level, for the log
+
+    # --- the episode draw --------------------------------------------------------------------------
+    def bind(self, native: Any) -> None:
+        """Build one EnvOptions per level from the native batch ``native`` (a paper-track
+        :class:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv`) and set its autoreset hook."""
+        from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
+        from crane_env.envs.mixture_vector import TrackMixtureVectorEnv
+
+        if not isinstance(native, CraneWindVectorEnv) or isinstance(native, TrackMixtureVectorEnv):
+            raise ValueError(
+                f"StartCurriculum: needs a track's native batch (CraneWindSB3VecEnv over CraneWindVectorEnv), "
+                f"got {type(native).__name__}"
+            )
+        base = native.options
+        if base.scenario != "paper" or base.randomize_load:
+            raise ValueError(
+                "StartCurriculum: the paper scenario with its fixed load only (the start line runs from "
+                f"the paper's start pose to its target), got scenario {base.scenario!r}, "
+                f"randomize_load {base.randomize_load}"
+            )
+        from crane_env.envs.episode import with_paper_start
+
+        paper_start = np.asarray(base.crane_params.start_pose, dtype=float)
+        target_pose = np.asarray(base.paper_fixed_part[1], dtype=float)
+        options = []
+        for k in range(self.levels):
+            pose = start_pose_at(k / self.levels, target_pose, paper_start)
+            try:
+                options.append(with_paper_start(base, pose))
+            except ValueError as err:
+                raise ValueError(
+                    f"StartCurriculum: the start pose at α = {k / self.levels:g}: {err}"
+                ) from None
+        options.append(base)  # α = 1 is the paper move itself
+        self._options = options
+        native.autoreset_options = self.draw
+
+    def draw(self, index: int) -> Any:
+        """The EnvOptions of sub-environment ``index``'s next episode (the autoreset hook)."""
+        if self.rng.random() < self.task_share:
+            k = self.levels
+        else:
+            k = round(self.rng.random() * self.alpha_max * self.levels)
+        self.drawn[k] += 1
+        return self._options[k]
+
+    # --- the schedule ------------------------------------------------------------------------------
+    def _progress(self) -> float:
+        total = max(1, int(getattr(self.model, "_total_timesteps", 0) or 1))
+        progress = self.model.num_timesteps / total
+        if self.clock is not None:
+            progress = max(progress, self.clock())
+        return progress
+
+    def _init_callback(self) -> None:
+        venv = self.training_env.unwrapped
+        self.bind(getattr(venv, "venv", venv))
+
+    def _on_training_start(self) -> None:
+        self.alpha_max = alpha_max_at(self._progress(), self.start, self.begin, self.finish)
+
+    def _on_step(self) -> bool:
+        self.alpha_max = alpha_max_at(self._progress(), self.start, self.begin, self.finish)
+        return True
+
+    def _on_rollout_end(self) -> None:
+        self.logger.record("train/curriculum_alpha_max", self.alpha_max)
+        total = max(1, int(self.drawn.sum()))
+        self.logger.record(
+            "train/curriculum_mean_alpha", float(self.drawn @ np.linspace(0, 1, self.levels + 1)) / total
+        )
