@@ -9,7 +9,7 @@ episode is the hold alone, against the wind. The start poses are those of
 :func:`agents.load_agent` name or train.py run folder or checkpoint zip. Prints one row per α:
 strict success, median final error, median fine precision (the share of the last 10 s within
 0.05 m) and the failures. Seeds are selection seeds (1000–1999): a design tool, it never looks at
-evaluation seeds.
+evaluation seeds. It runs in one process (the shared parser's ``--workers`` is accepted and unused).
 """
 
 from __future__ import annotations

@@ -241,3 +241,18 @@ def test_lqr_sensors_rounds_only_the_heading() -> None:
             assert (yaw == 0.0) if step == 0.0 else (abs(yaw / step - round(yaw / step)) < 1e-9)
             yaws.append(math.degrees(math.atan2(obs_true[body_x][1], obs_true[body_x][0])))
         assert np.ptp(yaws) > 1.0  # the true heading did move
+
+
+def test_the_start_distance_script_scores_the_moved_starts() -> None:
+    """experiments/plain_start_distance.py scores an agent from the target (α = 0) and from the paper's
+    start (α = 1) with the strict metrics, on selection seeds only: the LQR holds from the target."""
+    script = EXPERIMENTS / "plain_start_distance.py"
+    args = [sys.executable, str(script), "lqr", "--episodes", "1", "--seed", "1003"]
+    res = subprocess.run([*args, "--alphas", "0"], check=False, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    row = next(line for line in res.stdout.splitlines() if line.startswith("| 0 |"))
+    assert row.split(" | ")[1] == "1/1"
+    refused = subprocess.run([*args[:-2], "--seed", "5"], check=False, capture_output=True, text=True)
+    assert refused.returncode == 2 and "selection seeds" in refused.stderr
+    bad = subprocess.run([*args, "--alphas", "1.5"], check=False, capture_output=True, text=True)
+    assert bad.returncode == 2 and "--alphas" in bad.stderr
