@@ -27,39 +27,38 @@ import pytest
 #: together on one worker, so that the fixture is built once, not once per worker
 SHARED_FIXTURES = ("ppo_run", "sac_run", "reproduction", "records", "wheel")
 
-#: the slowest tests, longest first (seconds, serial run on 2 loaded cores with a cold numba cache);
-#: each a prefix of a node id's file::name, so that all parametrisations match. A name that no longer
-#: exists is harmless: its tests are simply not moved forward.
+#: the slowest tests, longest first (seconds in a 2-worker run on a shared machine at load 6-9, so
+#: several times their time on idle cores); each a prefix of a node id's file::name, so that all
+#: parametrisations match. A name that no longer exists is harmless: its tests are simply not moved forward. The command
+#: lines run in-process (tests/inprocess.py), so what is left slow is mostly what starts processes:
+#: Ray, the cold numba compiles, signals.
 SLOW_FIRST = (
-    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # 154: Ray Tune, two trials, resumed
-    "test_reproducibility.py::",  # 100: two cold numba compiles in subprocesses
-    "test_fault_training.py::test_resume",  # 70 with their training fixture (one worker)
-    "test_clock_schedule.py::test_train_py_trains_a_schedule",  # 76
-    "test_rllib.py::",  # 47: Ray and RLlib
-    "test_experiments.py::test_the_lqr_design_scripts",  # 61
-    "test_sweep.py::test_results_csv_gives_the_reason",  # 45: Ray
-    "test_agents.py::test_replay_reproduces_simulate",  # 44
-    "test_train.py::test_ctrl_c",  # 35
-    "test_paper.py::",  # 30 with the reproduction fixture (one worker)
-    "test_train.py::test_smoke_training",  # 30
-    "test_train.py::test_a_short_generalist_run",  # 31
-    "test_train.py::test_select_checkpoint",  # 26
-    "test_fault_training.py::test_sac_resume",  # 29 with its training fixture
-    "test_fault_training.py::test_sigkill",  # 11 (63 beside the other worker on a loaded machine)
-    "test_mixture.py::test_rl_zoo3_trains",  # 35
-    "test_benchmark.py::test_the_command_line_end_to_end",  # 24
-    "test_train.py::test_same_seed_same_model",  # 23
-    "test_experiments.py::test_the_clock_headroom_script",  # 22
-    "test_train.py::test_evaluations_reuse_the_same_wind",  # 22
-    "test_vector_env.py::test_thread_counts",  # a child process, three thread settings
-    "test_experiments.py::test_lqr_sensors_runs_the_chosen",  # 17
-    "test_experiments.py::test_the_lqr_variants_script",  # 16
-    "test_train.py::test_residual_run",  # 14
-    "test_env.py::test_subproc_vec_env_works",  # 14
-    "test_clock_schedule.py::",  # 30 in the rest
-    "test_fault_training.py::",  # 15 in the rest
+    "test_sweep.py::test_smoke_sweep_interrupted_then_resumed",  # 371: Ray Tune, two trials, resumed
+    "test_reproducibility.py::",  # 172: two cold numba compiles at once, in subprocesses
+    "test_sweep.py::test_results_csv_gives_the_reason",  # 78: Ray in a subprocess
+    "test_vector_env.py::test_thread_counts",  # 74: a child process, three thread settings
+    "test_rllib.py::",  # 66: Ray and RLlib in a subprocess
+    "test_mixture.py::test_rl_zoo3_trains_every_block_with_its_hyperparameters[hyperparams/ppo.yml:CraneWindMixture",  # 54
+    "test_integrators.py::test_t_reached",  # 50
+    "test_paper.py::",  # 49 with the reproduction fixture (one worker)
+    "test_clock_schedule.py::test_train_py_trains_a_schedule",  # 41
+    "test_experiments.py::test_the_lqr_design_scripts",  # 40
+    "test_train.py::test_ctrl_c",  # 34: train.py in a subprocess, SIGINT
+    "test_fault_training.py::test_resume",  # 30 with their training fixture (one worker)
+    "test_train.py::test_select_checkpoint",  # 31
+    "test_env.py::test_subproc_vec_env_works",  # 28
+    "test_fault_training.py::test_sigkill",  # 28: a subprocess, killed mid-save
+    "test_train.py::test_same_seed_same_model",  # 28: one of its two runs in a subprocess
+    "test_lqr_kernel.py::",  # 45 in all
+    "test_clock_schedule.py::",  # 17
+    "test_mixture.py::test_rl_zoo3_trains",  # 16 and less
+    "test_fault_training.py::test_sac_resume",  # 14 with its training fixture
+    "test_train.py::",  # the wheel fixture; short in-process runs
+    "test_fuzz.py::",
+    "test_experiments.py::",
+    "test_fault_training.py::",
     "test_benchmark.py::",
-    "test_classical.py::",  # 40 in all
+    "test_classical.py::",
 )
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from inprocess import run_main
 
 import agents
 from crane_env.envs.contract import OBSERVATION
@@ -28,8 +29,17 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python -m agents.learning.training ARGS`` (the Ctrl-C test goes through train.py, the thin CLI)."""
+def _run(*args: str) -> subprocess.CompletedProcess:
+    """``python -m agents.learning.training ARGS``, run as ``main(ARGS)`` in this process (tests/inprocess.py:
+    the same code, files and messages, without a fresh interpreter's imports); the Ctrl-C test starts
+    train.py, the thin CLI, and the reproducibility test a second interpreter."""
+    from agents.learning.training import main
+
+    return run_main(main, [*args, "--no-progress"], cwd=ROOT)
+
+
+def _run_subprocess(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.learning.training ARGS`` in a fresh interpreter."""
     return subprocess.run(
         [sys.executable, "-m", "agents.learning.training", *args, "--no-progress"],
         check=False,
@@ -91,10 +101,12 @@ def test_smoke_training_saves_a_usable_model(algo: str, tmp_path: Path, tiny_sac
 
 
 def test_same_seed_same_model(tmp_path: Path) -> None:
+    """One run in a fresh interpreter, one in this process (after whatever ran here before): the seed
+    alone decides the model."""
     runs = []
-    for k in range(2):
+    for k, run in enumerate((_run_subprocess, _run)):
         out = tmp_path / f"r{k}"
-        res = _run(
+        res = run(
             "--algo",
             "ppo",
             "--timesteps",
@@ -377,8 +389,7 @@ def test_select_checkpoint_ships_the_best_scoring_one(tmp_path: Path) -> None:
     meta = json.loads((run / "run.json").read_text())
     assert len(meta["observation_names"]) == OBSERVATION.size and meta["training_seeds"][0] >= 1_000_000
     assert all(
-        (-best["success_rate"], best["median_settle_excess"])
-        <= (-s["success_rate"], s["median_settle_excess"])
+        (-best["success_rate"], best["track_settle_excess"]) <= (-s["success_rate"], s["track_settle_excess"])
         for s in selection["scores"]
     )
     agent = agents.load_agent(shipped)
@@ -528,9 +539,10 @@ def test_training_and_sweep_reach_nothing_outside_the_package() -> None:
 
 def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_clock(tmp_path: Path) -> None:
     out = tmp_path / "plain"
+    # --eval-freq 64: an evaluation at 128 steps, inside the first rollout (also within 6 s when loaded)
     res = _run(
         "--algo", "ppo", "--config", "ppo_plain.yml", "--n-envs", "2", "--timesteps", "100000000",
-        "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "256", "--eval-episodes", "1",
+        "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "64", "--eval-episodes", "1",
         "--override", '{"n_steps": 128, "batch_size": 64}',
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
@@ -559,3 +571,28 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
 def test_max_minutes_must_be_positive(tmp_path: Path) -> None:
     res = _run("--max-minutes", "0", "--out", str(tmp_path / "x"))
     assert res.returncode == 2 and "--max-minutes" in res.stderr
+
+
+def test_selection_ranks_by_the_tracks_medians_not_a_median_pooled_over_tracks() -> None:
+    """A checkpoint slower on every track can have the lower pooled median (the tracks' settle excesses
+    differ in scale); ``track_settle_excess``, the mean of the per-track medians, ranks it last."""
+    from types import SimpleNamespace
+
+    from agents.learning.select_checkpoint import score
+
+    def records(excess_by_track: dict[str, list[float]]) -> list[SimpleNamespace]:
+        return [
+            SimpleNamespace(
+                track=t,
+                metrics=SimpleNamespace(
+                    success=True, settle_excess=e, final_error=0.01, residual_amplitude=0.02
+                ),
+            )
+            for t, values in excess_by_track.items()
+            for e in values
+        ]
+
+    fast = score(records({"paper": [1.0, 1.0, 1.0], "storm": [4.0, 4.0, 4.0, 4.0, 4.0]}))
+    slow = score(records({"paper": [1.5, 1.5, 1.5, 1.5, 1.5], "storm": [4.5, 4.5, 4.5]}))
+    assert slow["median_settle_excess"] < fast["median_settle_excess"]  # pooled: misleading
+    assert fast["track_settle_excess"] == 2.5 and slow["track_settle_excess"] == 3.0
