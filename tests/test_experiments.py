@@ -237,12 +237,12 @@ def test_the_start_distance_script_scores_the_moved_starts() -> None:
     """experiments/plain_start_distance.py scores an agent from the target (α = 0) and from the paper's
     start (α = 1) with the strict metrics, on selection seeds only: the LQR holds from the target."""
     script = EXPERIMENTS / "plain_start_distance.py"
-    args = [sys.executable, str(script), "lqr", "--episodes", "1", "--seed", "1003"]
-    res = subprocess.run([*args, "--alphas", "0"], check=False, capture_output=True, text=True)
+    args = ["lqr", "--episodes", "1", "--seed", "1003"]
+    res = _script(script, *args, "--alphas", "0")
     assert res.returncode == 0, res.stderr[-2000:]
     row = next(line for line in res.stdout.splitlines() if line.startswith("| 0 |"))
     assert row.split(" | ")[1] == "1/1"
-    refused = subprocess.run([*args[:-2], "--seed", "5"], check=False, capture_output=True, text=True)
+    refused = _script(script, *args[:-2], "--seed", "5")
     assert refused.returncode == 2 and "selection seeds" in refused.stderr
-    bad = subprocess.run([*args, "--alphas", "1.5"], check=False, capture_output=True, text=True)
+    bad = _script(script, *args, "--alphas", "1.5")
     assert bad.returncode == 2 and "--alphas" in bad.stderr
