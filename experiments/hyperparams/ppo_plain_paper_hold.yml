@@ -4,7 +4,7 @@
 # start (alpha_max 0.1 until 99 % of the run, no paper moves), so the task is to hold against the wind
 # and to close at most ~1 m. The log-std anneals from -1 to -3 over the run.
 #   python train.py --config experiments/hyperparams/ppo_plain_paper_hold.yml --seed 4200 \
-#       --out runs/ppo_hold_a --max-minutes 12 --eval-freq 500000 --checkpoint-freq 1000000
+#       --out runs/ppo_hold_a --max-minutes 11 --eval-freq 500000 --checkpoint-freq 1000000
 CraneWind-v0:
   policy: MlpPolicy
   n_envs: 256

@@ -3,9 +3,9 @@
 # for all sub-environments). Rewards normalised (a failure's raw charge, up to -4500 in one step,
 # wrecks the critic: see sac_generalist.yml), and potential-based progress shaping as in
 # ppo_plain_paper_shaped_clip10.yml (training only). The gradient steps are the cost, not the env:
-# on the loaded 2-core machine a gradient step took ~20 ms on one torch thread at [64, 64] and
-# ~37 ms at [256, 256] (docs/studies/plain-rl-ceiling.md), so 32 sub-environments share 2 gradient
-# steps per batch step (one per 16 transitions) and the networks are [128, 128].
+# on the loaded 2-core machine one took ~37 ms on one torch thread at [256, 256] and ~20 ms at
+# [64, 64] (benchmarks/bench_sac_update.py, docs/studies/plain-rl-ceiling.md), so 32 sub-environments
+# share 2 gradient steps per batch step (one per 16 transitions) and the networks are [128, 128].
 #   python train.py --algo sac --config experiments/hyperparams/sac_plain_paper.yml --seed 4000 \
 #       --out runs/sac_plain_a --max-minutes 40 --eval-freq 100000 --checkpoint-freq 400000
 CraneWind-v0:
