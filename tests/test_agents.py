@@ -87,7 +87,7 @@ SHIPPED_CONFIGS = {
     "ppo_plain": ("ppo_plain.yml", "CraneWindMixture-v0"),
 }
 #: what each shipped model is: a per-step residual on lqr_fast, a clock schedule of it, or plain
-SHIPPED_KINDS = {"ppo": "residual", "sac": "schedule", "ppo_plain": "plain"}
+SHIPPED_KINDS = {"ppo": "residual", "sac": "residual", "ppo_plain": "plain"}
 
 
 @pytest.mark.parametrize("name", agents.TRAINED_NAMES)

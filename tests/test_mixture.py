@@ -25,7 +25,7 @@ EXPERIMENTS = ROOT / "experiments" / "hyperparams"
 #: every CraneWindMixture-v0 configuration, shipped and tried, with its kind
 GENERALIST_CONFIGS = {
     "ppo.yml": (HYPERPARAMS / "ppo.yml", "settle"),  # the shipped ppo
-    "sac.yml": (HYPERPARAMS / "sac.yml", "schedule"),  # the shipped sac
+    "sac.yml": (HYPERPARAMS / "sac.yml", "settle"),  # the shipped sac
     "ppo_plain.yml": (HYPERPARAMS / "ppo_plain.yml", "plain"),  # the shipped ppo_plain
     "ppo_generalist.yml": (EXPERIMENTS / "ppo_generalist.yml", "residual"),
     "sac_generalist.yml": (EXPERIMENTS / "sac_generalist.yml", "residual"),
@@ -37,6 +37,7 @@ GENERALIST_CONFIGS = {
     "ppo_schedule.yml": (EXPERIMENTS / "ppo_schedule.yml", "schedule"),  # shipped as ppo until 2026-12-21
     "sac_schedule.yml": (EXPERIMENTS / "sac_schedule.yml", "schedule"),  # shipped as sac until 2026-12-21
     "ppo_settle_residual_lr1e4.yml": (EXPERIMENTS / "ppo_settle_residual_lr1e4.yml", "settle"),
+    "sac_settle_residual_gamma99.yml": (EXPERIMENTS / "sac_settle_residual_gamma99.yml", "settle"),
     "sac_schedule_paired.yml": (EXPERIMENTS / "sac_schedule_paired.yml", "paired"),
 }
 
@@ -242,11 +243,20 @@ _ZooLoader.add_constructor(
 #: block of every shipped file, and two experiments for the residual wrapper (plain and clocked); a
 #: schedule's step is a whole episode
 ZOO_RUNS: dict[tuple[Path, str], tuple[int, dict[str, int], tuple[int, ...]]] = {
-    (HYPERPARAMS / "ppo.yml", "CraneWind-v0"): (512, {"batch_size": 256}, (5,)),  # the residual: 4 joints + the clock
+    (HYPERPARAMS / "ppo.yml", "CraneWind-v0"): (
+        512,
+        {"batch_size": 256},
+        (5,),
+    ),  # the residual: 4 joints + the clock
     (HYPERPARAMS / "ppo.yml", "CraneWindMixture-v0"): (512, {"batch_size": 256}, (5,)),
     (EXPERIMENTS / "ppo_schedule.yml", "CraneWindMixture-v0"): (16, {}, (1,)),  # a schedule: the clock alone
     (HYPERPARAMS / "sac.yml", "CraneWind-v0"): (64, {"buffer_size": 1000, "learning_starts": 32}, (4,)),
-    (HYPERPARAMS / "sac.yml", "CraneWindMixture-v0"): (8, {"learning_starts": 4}, (1,)),
+    (HYPERPARAMS / "sac.yml", "CraneWindMixture-v0"): (
+        64,
+        {"buffer_size": 1000, "learning_starts": 32},
+        (5,),
+    ),
+    (EXPERIMENTS / "sac_schedule.yml", "CraneWindMixture-v0"): (8, {"learning_starts": 4}, (1,)),
     (HYPERPARAMS / "ppo_plain.yml", "CraneWindMixture-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),
     (EXPERIMENTS / "ppo_generalist.yml", "CraneWindMixture-v0"): (512, {}, (4,)),
     (EXPERIMENTS / "ppo_clock_generalist.yml", "CraneWindMixture-v0"): (512, {}, (5,)),  # + the clock

@@ -24,25 +24,25 @@ CraneWind-v0:
     scenario: paper
     wind_speed: [0.0, 20.0]
 
-# The shipped `sac` (agents/models/sac): every track at once, as a *clock schedule* of the closed-loop
-# LQR (lqr_fast), as ppo.yml's: once per episode the policy sets clock_rate = 1.1 + 0.3·a; reward minus
-# the episode's settle time t_s (s). One step is one whole episode, so the critic learns the episode's
-# outcome for each rate directly, and gradient steps are cheap beside an episode.
+# The shipped `sac` (agents/models/sac): every track at once, the per-step residual of ppo.yml's blocks
+# (0.1 x the first four entries added to the compiled lqr_fast's joint commands, clock_rate = 1.1 + 0.3 a5),
+# trained on minus the settle time (agents/learning/settle_reward.py); one gradient step per 4 vector steps.
 CraneWindMixture-v0:
   policy: MlpPolicy
-  n_envs: 4
-  n_timesteps: 5000  # decisions (episodes)
-  env_wrapper:
-    - agents.learning.clock_schedule.ClockScheduleEnv: {reference: lqr_fast, clock: 0.3, period: 0}
-  normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
+  n_envs: 16
+  n_timesteps: 20000000
+  vec_env_wrapper:
+    - agents.learning.residual.ResidualVecEnv: {reference: lqr_fast, scale: 0.1, clock: 0.3}
+    - agents.learning.settle_reward.SettleTimeRewardVecEnv: {failure_penalty: 100.0}
+  normalize: {norm_obs: true, norm_reward: true, gamma: 0.998}
   learning_rate: 3.0e-4
-  buffer_size: 20000
-  learning_starts: 256
-  batch_size: 128
+  buffer_size: 1000000
+  learning_starts: 10000
+  batch_size: 256
   tau: 0.005
-  gamma: 0.99  # one-step episodes: no bootstrapping
-  train_freq: 1
-  gradient_steps: 8
-  ent_coef: auto
+  gamma: 0.998
+  train_freq: 4
+  gradient_steps: 1
+  ent_coef: auto_0.01
   policy_kwargs:
-    net_arch: [64, 64]
+    net_arch: [128, 128]
