@@ -4,8 +4,8 @@
 sub-environment, stepped by one call on an ``(N, obs)`` array (``act(obs, active)``; ``reset(mask)``
 forgets the episodes of ``mask``). Each is the same controller as the agent it comes from:
 
-* the open-loop agents (``replay``, ``zv``, ``zvd``, ``direct_zv``, ``direct_zvd``) as numpy over the
-  batch, the same floating-point operations in the same order: bitwise the same actions;
+* the open-loop agents (``replay``, ``zv``, ``zvd``, ``direct_zv``, ``direct_zvd``) as N copies of
+  the agent, one per row (:class:`BatchedCopies`): bitwise the same actions;
 * a trained policy (:class:`~agents.learning.sb3_agent.SB3Agent`): its normalisation and its compiled
   policy on the batch (:meth:`~agents.learning.sb3_agent.SB3Agent.act_batch`): bitwise the same;
 * the LQR: :class:`~agents.classical.lqr_kernel.BatchedLQR`, the same commands to about 1e-13
@@ -23,27 +23,22 @@ each until it ends, with the records :func:`agents.rollout.run_episode` gives.
 
 from __future__ import annotations
 
-import math
+import copy
 from collections.abc import Mapping, Sequence
 from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
 
-from crane_env.envs.contract import OBSERVATION
-
 from ..base import Agent
-from ..classical.direct import _TRIM_TIME, OBS_JOINT_ERROR, DirectShapedAgent
+from ..classical.direct import DirectShapedAgent
 from ..classical.lqr import LQRAgent
 from ..classical.lqr_kernel import BatchedLQR
 from ..classical.replay import ReplayAgent
-from ..classical.shaping import SHAPER_PLANE, ShapedReplayAgent, shaper_impulses
+from ..classical.shaping import ShapedReplayAgent
 from ..rollout import EpisodeRecord, EpisodeSamples, episode_record
 
 __all__ = ["BatchAgent", "batch_agent", "run_batched"]
-
-_LOAD = OBSERVATION.slice("load")  # mass, length, width, height, attach_height, drag coefficient
-_ROPE = OBSERVATION.index("winch")
 
 
 class BatchAgent(Protocol):
@@ -64,171 +59,26 @@ def _mask(num: int, mask: np.ndarray | None) -> np.ndarray:
 
 
 # --- the open-loop agents ---------------------------------------------------------------------------
-def _pendulum_periods(rope: np.ndarray, obs: np.ndarray, gravity: float) -> np.ndarray:
-    """:func:`agents.classical.shaping.pendulum_period` (radial plane) of each row's observed load at
-    its rope length ``rope`` (m, (n,)), with the same operations in the same order (s, (n,))."""
-    assert SHAPER_PLANE == "radial"
-    load = obs[:, _LOAD].astype(np.float64)
-    m, a, c, h = load[:, 0], load[:, 1], load[:, 3], load[:, 4]
-    if not (np.all(np.isfinite(rope)) and np.all(rope > 0)):
-        raise ValueError(f"rope_length: must be a finite number > 0 (m), got {rope.tolist()}")
-    j = m / 12.0 * (a * a + c * c)  # LoadParams.inertia's Jyy
-    L, g = rope, float(gravity)
-    m11, m12, m22 = m * L * L, m * L * h, m * h * h + j
-    k11, k22 = m * g * L, m * g * h
-    aa = m11 * m22 - m12 * m12
-    b = k11 * m22 + k22 * m11
-    cc = k11 * k22
-    root = np.sqrt(np.maximum(b * b - 4.0 * aa * cc, 0.0))
-    lams = (2.0 * cc / (b + root), (b + root) / (2.0 * aa))
-    effective = []
-    for lam in lams:
-        x1, x2 = k22 - lam * m22, lam * m12
-        gen_mass = m11 * x1 * x1 + 2.0 * m12 * x1 * x2 + m22 * x2 * x2
-        # Python's ** 2 is libm's pow, which can differ from x * x in the last bit
-        square = np.array([v**2 for v in (m * L * x1 + m * h * x2).tolist()])
-        effective.append(square / gen_mass)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        period = np.where(
-            effective[1] > effective[0], 2.0 * math.pi / np.sqrt(lams[1]), 2.0 * math.pi / np.sqrt(lams[0])
-        )
-    return np.where(h == 0.0, 2.0 * math.pi * np.sqrt(L / g), period)
+class BatchedCopies:
+    """N copies of a per-episode agent that acts on the observation alone (the open-loop agents), each
+    stepped on its own row: the same code as one episode at a time, so the same actions bitwise. Their
+    formulas (the pendulum period, the shapers, the direct transport's trim) exist once, in
+    :mod:`agents.classical`; the episodes are still stepped as one batch."""
 
-
-class _Shaper:
-    """:class:`agents.classical.shaping.OnlineShaper` over a batch: each row's command history and the
-    shaped command for each row's period."""
-
-    def __init__(self, kind: str, control_period: float, damping: float, num: int) -> None:
-        self.kind, self.dt = kind, float(control_period)
-        _, self.amplitudes = shaper_impulses(kind, 1.0, damping)  # independent of the period
-        self.root = math.sqrt(1.0 - damping * damping)
-        self.history = np.zeros((num, 1024, 4))
-        self.count = np.zeros(num, dtype=np.int64)
-
-    def reset(self, rows: np.ndarray) -> None:
-        self.count[rows] = 0
-
-    def delays(self, period: np.ndarray) -> np.ndarray:
-        """(n, impulses) whole control periods, as OnlineShaper.delays_and_amplitudes."""
-        if not (np.all(np.isfinite(period)) and np.all(period > 0)):
-            raise ValueError(f"period: must be a finite number > 0 (s), got {period.tolist()}")
-        half = 0.5 * period / self.root
-        times = [np.zeros_like(half), half] + ([2.0 * half] if self.kind == "zvd" else [])
-        return np.stack([np.floor(t / self.dt + 0.5).astype(np.int64) for t in times], axis=1)
-
-    def step(self, rows: np.ndarray, command: np.ndarray, period: np.ndarray) -> np.ndarray:
-        """Append ``command`` (n, 4) to the histories of ``rows`` and return their shaped commands."""
-        k = self.count[rows]
-        if k.max(initial=0) >= self.history.shape[1]:
-            grown = np.zeros((self.history.shape[0], 2 * self.history.shape[1], 4))
-            grown[:, : self.history.shape[1]] = self.history
-            self.history = grown
-        self.history[rows, k] = command
-        self.count[rows] = k + 1
-        delays = self.delays(period)
-        out = np.zeros((len(rows), 4))
-        for i, amp in enumerate(self.amplitudes):
-            back = k - delays[:, i]
-            ok = back >= 0
-            out[ok] += amp * self.history[rows[ok], back[ok]]
-        return out
-
-
-class BatchedReplay:
-    """:class:`~agents.classical.replay.ReplayAgent` over N episodes."""
-
-    def __init__(self, agent: ReplayAgent, num_envs: int) -> None:
-        self.num_envs, self.commands = num_envs, np.asarray(agent.commands, dtype=np.float32)
-        self.steps = np.zeros(num_envs, dtype=np.int64)
+    def __init__(self, agent: Agent, num_envs: int) -> None:
+        self.num_envs = num_envs
+        self.agents = [copy.deepcopy(agent) for _ in range(num_envs)]
+        for a in self.agents:
+            a.reset()
 
     def reset(self, mask: np.ndarray | None = None) -> None:
-        self.steps[_mask(self.num_envs, mask)] = 0
-
-    def commands_at(self, rows: np.ndarray) -> np.ndarray:
-        """The replay's commands (float32 (n, 4)) of ``rows`` this step, their clocks advanced."""
-        k = self.steps[rows]
-        out = np.zeros((len(rows), 4), dtype=np.float32)
-        playing = k < len(self.commands)
-        out[playing] = np.clip(self.commands[k[playing]], -1.0, 1.0)
-        self.steps[rows] = k + 1
-        return out
+        for i in np.flatnonzero(_mask(self.num_envs, mask)):
+            self.agents[i].reset()
 
     def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         out = np.zeros((self.num_envs, 4), dtype=np.float32)
-        rows = np.flatnonzero(_mask(self.num_envs, active))
-        out[rows] = self.commands_at(rows)
-        return out
-
-
-class BatchedShapedReplay:
-    """:class:`~agents.classical.shaping.ShapedReplayAgent` over N episodes."""
-
-    def __init__(self, agent: ShapedReplayAgent, num_envs: int) -> None:
-        self.num_envs, self.gravity = num_envs, float(agent.crane.gravity)
-        self.source = BatchedReplay(agent._source, num_envs)
-        shaper = agent._shaper
-        self.shaper = _Shaper(shaper.kind, shaper.control_period, shaper.damping, num_envs)
-
-    def reset(self, mask: np.ndarray | None = None) -> None:
-        m = _mask(self.num_envs, mask)
-        self.source.reset(m)
-        self.shaper.reset(m)
-
-    def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        out = np.zeros((self.num_envs, 4), dtype=np.float32)
-        rows = np.flatnonzero(_mask(self.num_envs, active))
-        if len(rows):
-            o = np.asarray(obs)[rows]
-            unshaped = self.source.commands_at(rows).astype(np.float64)
-            period = _pendulum_periods(o[:, _ROPE].astype(np.float64), o, self.gravity)
-            out[rows] = _check(self.shaper.step(rows, unshaped, period))
-        return out
-
-
-class BatchedDirect:
-    """:class:`~agents.classical.direct.DirectShapedAgent` over N episodes (each episode's plan made by
-    the agent's own ``_plan`` on its first observation)."""
-
-    def __init__(self, agent: DirectShapedAgent, num_envs: int) -> None:
-        self.agent, self.num_envs = agent, num_envs
-        self.gravity = float(agent.crane.gravity)
-        self.speeds = np.asarray(agent.crane.max_speeds)
-        shaper = agent.shaper
-        self.shaper = _Shaper(shaper.kind, shaper.control_period, shaper.damping, num_envs)
-        self.plans: list[np.ndarray | None] = [None] * num_envs
-        self.steps = np.zeros(num_envs, dtype=np.int64)
-
-    def reset(self, mask: np.ndarray | None = None) -> None:
-        m = _mask(self.num_envs, mask)
-        self.shaper.reset(m)
-        self.steps[m] = 0
-        for i in np.flatnonzero(m):
-            self.plans[i] = None
-
-    def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        out = np.zeros((self.num_envs, 4), dtype=np.float32)
-        rows = np.flatnonzero(_mask(self.num_envs, active))
-        if not len(rows):
-            return out
-        o = np.asarray(obs, dtype=np.float64)[rows]
-        error = o[:, OBS_JOINT_ERROR]
-        k = self.steps[rows]
-        command = np.zeros((len(rows), 4))
-        lengths = np.zeros(len(rows), dtype=np.int64)
-        for j, i in enumerate(rows):
-            plan = self.plans[i]
-            if plan is None:
-                plan = self.plans[i] = self.agent._plan(error[j])
-            lengths[j] = len(plan)
-            if k[j] < len(plan):
-                command[j] = plan[k[j]]
-        self.steps[rows] = k + 1
-        period = _pendulum_periods(o[:, _ROPE], o, self.gravity)
-        shaped = self.shaper.step(rows, command, period)
-        trim = k >= lengths + self.shaper.delays(period).max(axis=1)
-        shaped[trim] = -error[trim] / (_TRIM_TIME * self.speeds)
-        out[rows] = _check(shaped)
+        for i in np.flatnonzero(_mask(self.num_envs, active)):
+            out[i] = self.agents[i].act(obs[i], {})  # acts on the observation alone
         return out
 
 
@@ -337,12 +187,8 @@ def batch_agent(agent: Agent, num_envs: int) -> BatchAgent | None:
     if kind is LQRAgent:
         config = agent.config  # type: ignore[attr-defined]
         return None if config.rocking is None else BatchedLQR(config, num_envs)
-    if kind is ReplayAgent:
-        return BatchedReplay(agent, num_envs)  # type: ignore[arg-type]
-    if kind is ShapedReplayAgent:
-        return BatchedShapedReplay(agent, num_envs)  # type: ignore[arg-type]
-    if kind is DirectShapedAgent:
-        return BatchedDirect(agent, num_envs)  # type: ignore[arg-type]
+    if kind in (ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
+        return BatchedCopies(agent, num_envs)
     module = kind.__module__
     if module == "agents.learning.sb3_agent" and kind.__name__ == "SB3Agent":
         return BatchedPolicy(agent, num_envs)
