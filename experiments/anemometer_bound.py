@@ -21,7 +21,6 @@ minute on average). No episode is run and no seed is drawn.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from typing import NamedTuple
@@ -29,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from agents.cli_errors import CliParser
 from crane_env.envs.sensors import SensorParams
 from crane_env.physics.params import CraneParams
 from crane_env.physics.wind import WindParams, turbulence_sigmas, turbulence_time_scales
@@ -83,7 +83,7 @@ def anemometer_errors(sigma: float, tau: float, window: int, noise: float, dt: f
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CliParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--speeds", default="5,10,15,20,25", help="mean wind speeds (m/s), comma-separated")
     args = parser.parse_args(argv)
     try:

@@ -92,6 +92,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--alphas: expected numbers, got {args.alphas!r}")
     if not all(0.0 <= a <= 1.0 for a in alphas):
         parser.error(f"--alphas: expected fractions in [0, 1], got {args.alphas!r}")
+    try:  # the agent as run_alpha loads it, before the table's header
+        SB3Agent(args.agent) if Path(args.agent).exists() else load_agent(args.agent)
+    except Exception as exc:  # noqa: BLE001 - any loader error is one line naming the agent
+        parser.error(f"agent: cannot load {args.agent!r}: {exc}")
     print(f"{args.agent}, paper track, seeds {seeds[0]}-{seeds[-1]}")
     print("| α | strict success | median final error | median fine precision | failures |")
     print("| ---: | ---: | ---: | ---: | ---: |")

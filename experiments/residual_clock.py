@@ -17,9 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 import crane_env  # noqa: F401  (registers the tracks)
-from agents import load_agent
 from agents.benchmark import resolve_tracks
 from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.cli_errors import load_agents, positive_finite
 from agents.learning.residual import ResidualAgent
 
 
@@ -45,19 +45,20 @@ def mean_rates(agent: ResidualAgent, track_id: str, seeds: range, steps: int) ->
 def main(argv: list[str] | None = None) -> int:
     parser = selection_parser(__doc__.split("\n\n")[0], episodes=20)
     parser.add_argument("agents", nargs="+", help="clocked residuals: names (ppo, sac) or run folders")
-    parser.add_argument("--seconds", type=float, default=10.0, help="from the start of each episode (s)")
+    parser.add_argument(
+        "--seconds", type=positive_finite, default=10.0, help="from the start of each episode (s)"
+    )
     args = parser.parse_args(argv)
     seeds = selection_seeds(parser, args)
-    if not args.seconds > 0:
-        parser.error(f"--seconds: expected a number > 0, got {args.seconds}")
     steps = max(1, round(args.seconds / 0.1))  # control steps of 0.1 s
+    loaded = load_agents(parser, args.agents, "agents")  # every usage error before the table starts
+    for name, agent in zip(args.agents, loaded):
+        if not (isinstance(agent, ResidualAgent) and agent.clock > 0):
+            parser.error(f"{name}: not a clocked residual ({type(agent).__name__})")
     print(f"Mean clock rate over the first {args.seconds:g} s, seeds {seeds[0]}-{seeds[-1]}\n")
     print("| agent | track | mean rate | mean a5 |")
     print("| --- | --- | --- | --- |")
-    for name in args.agents:
-        agent = load_agent(name)
-        if not (isinstance(agent, ResidualAgent) and agent.clock > 0):
-            parser.error(f"{name}: not a clocked residual ({type(agent).__name__})")
+    for name, agent in zip(args.agents, loaded):
         for t in resolve_tracks("all"):
             r = float(mean_rates(agent, t.id, seeds, steps).mean())
             print(f"| {name} | {t.name} | {r:.3f} | {(r - agent.base_rate) / agent.clock:+.3f} |")

@@ -16,9 +16,9 @@ import gymnasium as gym
 import numpy as np
 
 import crane_env  # noqa: F401  (registers the tracks)
-from agents import load_agent
 from agents.benchmark import resolve_tracks
 from agents.benchmark.cli import selection_parser, selection_seeds
+from agents.cli_errors import load_agents
 from agents.learning.clock_schedule import ScheduledAgent
 
 
@@ -40,15 +40,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("agents", nargs="+", help="scheduled agents: names (ppo, sac) or run folders")
     args = parser.parse_args(argv)
     seeds = selection_seeds(parser, args)
-    print(f"Clock rate at the first step, seeds {seeds[0]}-{seeds[-1]}\n")
-    print("| agent | track | 10 % | median | 90 % | range |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    for name in args.agents:
-        agent = load_agent(name)
+    loaded = load_agents(parser, args.agents, "agents")  # every usage error before the table starts
+    for name, agent in zip(args.agents, loaded):
         if not isinstance(agent, ScheduledAgent):
             parser.error(f"{name}: not a clock schedule ({type(agent).__name__})")
         if agent.period != 0:
             parser.error(f"{name}: decides every {agent.period} steps; this reads the first decision only")
+    print(f"Clock rate at the first step, seeds {seeds[0]}-{seeds[-1]}\n")
+    print("| agent | track | 10 % | median | 90 % | range |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for name, agent in zip(args.agents, loaded):
         for t in resolve_tracks("all"):
             r = first_rates(agent, t.id, seeds)
             p10, p50, p90 = np.percentile(r, [10, 50, 90])

@@ -23,6 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TypeVar
 
+from ..cli_errors import CliParser
 from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
@@ -32,7 +33,7 @@ _Row = TypeVar("_Row")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m agents.benchmark", description=__doc__.split("\n\n")[0])
+    p = CliParser(prog="python -m agents.benchmark", description=__doc__.split("\n\n")[0])
     p.add_argument(
         "--tracks", default="all", help="comma-separated: paper,pick_and_place,noisy,storm (default all)"
     )
@@ -147,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 # --- the design scripts' command line (benchmarks/lqr_*.py): selection seeds only ---------------
 def selection_parser(description: str, episodes: int = 20) -> argparse.ArgumentParser:
     """A parser with ``--episodes``, ``--seed`` (the first, default 1000) and ``--workers``."""
-    parser = argparse.ArgumentParser(description=description)
+    parser = CliParser(description=description)
     parser.add_argument(
         "--episodes", type=int, default=episodes, help=f"episodes per variant (default {episodes})"
     )

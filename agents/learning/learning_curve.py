@@ -16,11 +16,15 @@ curve of what the benchmark measures, for runs whose training reward is not the 
 
 from __future__ import annotations
 
-import argparse
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from ..cli_errors import CliParser, output_file_problem
+from .training import read_evaluations
 
 __all__ = ["main", "plot_learning_curves", "plot_selection_curves"]
 
@@ -202,8 +206,56 @@ def plot_selection_curves(selections: list[Path], out: Path, title: str | None =
     return out
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _score_problem(score: Any, where: str) -> str | None:
+    """None if ``score`` (one entry of a selection.json) holds what the plot reads, else what not."""
+    if not isinstance(score, dict):
+        return f"{where} is not a mapping"
+    if "agent" not in score and not _is_number(score.get("steps")):
+        return f"{where} has no number 'steps'"
+    if not _is_number(score.get("success_rate")):
+        return f"{where} has no number 'success_rate'"
+    if not _is_number(score.get(_EXCESS, score.get("median_settle_excess"))):
+        return f"{where} has no number {_EXCESS!r} nor 'median_settle_excess'"
+    return None
+
+
+def selection_problem(data: Any) -> str | None:
+    """None if ``data`` (a selection.json's contents) holds everything :func:`plot_selection_curves`
+    reads (a non-empty list of scores, the best, the tracks, the seeds, the agents scored against),
+    else what does not."""
+    if not isinstance(data, dict):
+        return "not a JSON object"
+    scores = data.get("scores")
+    if not isinstance(scores, list) or not scores:
+        return "'scores' is not a non-empty list"
+    for k, score in enumerate(scores):
+        if problem := _score_problem(score, f"scores[{k}]"):
+            return problem
+    if problem := _score_problem(data.get("best"), "'best'"):
+        return problem
+    tracks = data.get("tracks")
+    if not isinstance(tracks, list) or not tracks or not all(isinstance(t, str) for t in tracks):
+        return "'tracks' is not a non-empty list of names"
+    for key in ("seed", "episodes"):
+        if not isinstance(data.get(key), int) or isinstance(data.get(key), bool):
+            return f"{key!r} is not an integer"
+    against = data.get("against", [])
+    if not isinstance(against, list):
+        return "'against' is not a list"
+    for k, ref in enumerate(against):
+        if problem := _score_problem(ref, f"against[{k}]"):
+            return problem
+        if not isinstance(ref.get("agent"), str):
+            return f"against[{k}] has no 'agent' name"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CliParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "runs", nargs="+", type=Path, help="run folders of train.py (--selection: selection.json files)"
     )
@@ -221,18 +273,34 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.ylim is not None and not args.ylim[0] < args.ylim[1]:
         parser.error(f"--ylim: expected LOW < HIGH, got {args.ylim}")
+    if problem := output_file_problem(args.out):
+        parser.error(f"--out: cannot write {args.out}: {problem}")
     if args.selection:
         for path in args.runs:
             try:
                 data = json.loads(path.read_text())
-                _ = data["scores"], data["best"]  # the keys the plot reads
-            except (OSError, ValueError, KeyError, TypeError) as err:
-                parser.error(f"{path}: not a selection.json of select_checkpoint ({err!r})")
+            except (OSError, ValueError) as err:
+                parser.error(f"{path}: not a selection.json of select_checkpoint ({err})")
+            if problem := selection_problem(data):
+                parser.error(f"{path}: not a selection.json of select_checkpoint: {problem}")
         print(plot_selection_curves(args.runs, args.out, title=args.title))
         return 0
     for run in args.runs:
         if not (run / "evaluations.npz").exists():
             parser.error(f"{run}: no evaluations.npz (not a train.py run folder?)")
+        try:
+            history = read_evaluations(run / "evaluations.npz")
+        except ValueError as err:
+            parser.error(str(err))
+        if history is None or not len(history["timesteps"]):
+            parser.error(f"{run}: evaluations.npz holds no evaluation yet")
+        if (run / "run.json").exists():
+            try:
+                meta = json.loads((run / "run.json").read_text())
+            except (OSError, ValueError) as err:
+                parser.error(f"{run}/run.json does not load ({err})")
+            if not isinstance(meta, dict):
+                parser.error(f"{run}/run.json is not a JSON object")
     meta_path = args.runs[0] / "run.json"
     env_id = (
         json.loads(meta_path.read_text()).get("hyperparams", {}).get("env_id") if meta_path.exists() else None

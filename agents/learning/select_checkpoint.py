@@ -27,7 +27,6 @@ and the classical controller, on selection seeds.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
@@ -44,6 +43,7 @@ from ..base import Agent
 from ..benchmark import EpisodeRecord, resolve_tracks
 from ..benchmark import run as run_benchmark
 from ..benchmark.cli import _writable
+from ..cli_errors import CliParser, at_least
 from .sb3_agent import SB3Agent, read_run_json
 from .training import atomic_save
 
@@ -138,7 +138,7 @@ def _copy(src: Path, dst: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CliParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="run folder of train.py")
     parser.add_argument(
         "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo)"
@@ -146,8 +146,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=20, help="episodes per track (default 20)")
     parser.add_argument("--seed", type=int, default=SELECTION_SEEDS.start, help="first seed, 1000-1999")
     parser.add_argument("--tracks", default="all", help="comma-separated tracks (default all four)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
-    parser.add_argument("--last", type=int, default=0, help="only the last N candidates (0: all)")
+    parser.add_argument("--workers", type=at_least(1), default=None, help="processes (default: one per core)")
+    parser.add_argument("--last", type=at_least(0), default=0, help="only the last N candidates (0: all)")
     parser.add_argument(
         "--stride",
         type=int,

@@ -57,6 +57,7 @@ import os
 import shlex
 import sys
 import time
+import uuid
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -66,6 +67,8 @@ from typing import Any
 import yaml
 
 from crane_env.envs.tracks import SELECTION_SEEDS, TRACKS, training_seed
+
+from ..cli_errors import CliParser
 
 #: The shipped hyperparameter files (rl-zoo3 layout), found through the package, not the repository.
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -140,7 +143,7 @@ __all__ = [
 # --- options ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The command line (see the module docstring for the units of the step counts)."""
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = CliParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     p.add_argument(
         "--timesteps", type=int, default=None, help="total env steps (default: the YAML's n_timesteps)"
@@ -453,6 +456,34 @@ def check_hyperparams(
             raise ValueError(f"{key}: expected a mapping, got {hp[key]!r}")
 
 
+#: Hyperparameters whose value may be a schedule (rl-zoo3's ``lin_<value>``, see :func:`resolve_schedules`).
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+#: Hyperparameters whose numeric default also takes another form (SAC's ``train_freq: [1, episode]``).
+NOT_ONLY_NUMBERS = ("train_freq",)
+
+
+def check_hyperparam_types(algo_kwargs: dict[str, Any], algo_cls: type) -> None:
+    """ValueError naming the key for a value of the wrong kind, which the algorithm's constructor would
+    take and learning would fail on (``gamma: "high"``): where the constructor's default is a number
+    the value must be a finite number (an integer where the default is one; a schedule for
+    :data:`SCHEDULE_KEYS`), where it is a boolean a boolean."""
+    import math
+
+    params = inspect.signature(algo_cls).parameters
+    for key, value in algo_kwargs.items():
+        default = params[key].default if key in params else None
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{key}: expected true or false, got {value!r}")
+        elif isinstance(default, (int, float)) and key not in NOT_ONLY_NUMBERS:
+            if key in SCHEDULE_KEYS and callable(value):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{key}: expected a finite number, got {value!r}")
+            if isinstance(default, int) and not float(value).is_integer():
+                raise ValueError(f"{key}: expected an integer, got {value!r}")
+
+
 def apply_override(hp: dict[str, Any], override: dict[str, Any] | None) -> dict[str, Any]:
     """The YAML block updated by ``--override`` (plain JSON data); the env keyword dicts are merged."""
     if override is None:
@@ -587,11 +618,14 @@ def _pickle_to(obj: object) -> Callable[[str], None]:
     return save
 
 
-def save_checkpoint(model: Any, folder: Path) -> Path:
+def save_checkpoint(model: Any, folder: Path, run_id: str | None = None) -> Path:
     """Save the checkpoint of ``model`` at its step count into ``folder``, each file atomically: the
-    replay buffer (SAC) and the VecNormalize statistics first, the model zip last, so a model zip stands
-    for a complete checkpoint. Returns the model zip's path."""
+    run's id (``run_id``, if given: ``--resume`` continues only its own run's checkpoints), the replay
+    buffer (SAC) and the VecNormalize statistics first, the model zip last, so a model zip stands for a
+    complete checkpoint. Returns the model zip's path."""
     steps = model.num_timesteps
+    if run_id is not None:
+        _write_text(folder / f"rl_model_{steps}_steps{RUN_ID_SUFFIX}", run_id)
     if getattr(model, "replay_buffer", None) is not None:
         atomic_save(folder / f"rl_model_replay_buffer_{steps}_steps.pkl", model.save_replay_buffer)
     vecnorm = model.get_vec_normalize_env()
@@ -659,23 +693,23 @@ def _load_checkpoint(
     return model, env
 
 
-def _previous_evaluations(path: Path) -> dict[str, Any] | None:
-    """The arrays of an earlier ``evaluations.npz`` (timesteps, results, ep_lengths, maybe successes), or
-    None if there is none or it does not load (said on stderr)."""
+def read_evaluations(path: Path) -> dict[str, Any] | None:
+    """The arrays of an earlier ``evaluations.npz`` (timesteps, results, ep_lengths, maybe successes),
+    or None if there is none. ValueError saying what is wrong with one that does not load (truncated,
+    not a zip, arrays missing) or whose arrays do not fit together (:func:`_evaluations_problem`)."""
     import numpy as np
 
     if not path.exists():
         return None
     try:
-        with np.load(path) as data:
+        with np.load(path, allow_pickle=False) as data:
             history = {k: data[k] for k in data.files}
-        if not {"timesteps", "results", "ep_lengths"} <= set(history):
-            raise ValueError("it lacks timesteps, results or ep_lengths")
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
-        print(
-            f"train.py: {path} does not load ({err}); the evaluation history starts afresh", file=sys.stderr
-        )
-        return None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as err:
+        raise ValueError(f"{path} does not load ({type(err).__name__}: {err})") from None
+    if not {"timesteps", "results", "ep_lengths"} <= set(history):
+        raise ValueError(f"{path} lacks timesteps, results or ep_lengths")
+    if problem := _evaluations_problem(history):
+        raise ValueError(f"{path} is damaged: {problem}")
     return history
 
 
@@ -718,16 +752,85 @@ def _earlier_wall_time(path: Path, key: str = "wall_time_s") -> float:
 
 
 def _check_out(out: Path) -> None:
-    """ValueError unless the run folder ``out`` is (or can be made) a folder this process can write."""
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out: {out} exists and is not a folder")
+    """ValueError unless the run folder ``out`` is (or can be made) a folder this process can write.
+    Nothing is created here (a refused run leaves no trace): :func:`_make_out` does, once every check
+    has passed."""
+    for folder in (out, out / "checkpoints"):
+        if folder.exists() and not folder.is_dir():
+            raise ValueError(f"--out: {folder} exists and is not a folder")
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"--out: cannot write to {out}: {parent} is not a folder")
+    for folder in (parent, out / "checkpoints"):
+        if folder.exists() and not os.access(folder, os.W_OK | os.X_OK):
+            raise ValueError(f"--out: cannot write to {out}: {folder} is not writable")
+
+
+def _make_out(out: Path) -> None:
+    """Create the run folder and its checkpoints/ (after every check: see :func:`_check_out`)."""
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+
+
+#: The files that make a folder a run's: a fresh run refuses an ``--out`` that holds any of them.
+RUN_FILES = (
+    "run.json",
+    "evaluations.npz",
+    "best_model.zip",
+    "best_model_vecnormalize.pkl",
+    "final_model.zip",
+    "vecnormalize.pkl",
+)
+#: The suffix of a checkpoint's identity file, beside its model zip: the id of the run that saved it.
+RUN_ID_SUFFIX = ".run_id"
+
+
+def run_files(out: Path) -> list[str]:
+    """The files of an earlier run in the folder ``out`` (names relative to it; [] for a new or empty
+    folder): :data:`RUN_FILES`, checkpoints and TensorBoard logs."""
+    if not out.is_dir():
+        return []
+    found = [name for name in RUN_FILES if (out / name).exists()]
+    if (out / "checkpoints").is_dir():
+        found += [f"checkpoints/{p.name}" for p in sorted((out / "checkpoints").glob("rl_model_*"))]
+    if (out / "tb").is_dir() and any((out / "tb").iterdir()):
+        found.append("tb/")
+    return found
+
+
+def run_id_of(out: Path) -> str | None:
+    """The id of the run in ``out`` (``run.json``'s ``run_id``), or None: no readable run.json, or one
+    written before runs had ids."""
     try:
-        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}{TMP_SUFFIX}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as err:
-        raise ValueError(f"--out: cannot write to {out}: {err.strerror or err}") from None
+        value = json.loads((out / "run.json").read_text()).get("run_id")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return value if isinstance(value, str) and value else None
+
+
+def checkpoint_run_id(model_path: Path) -> str | None:
+    """The id of the run that saved the checkpoint ``model_path`` (its identity file), or None."""
+    try:
+        return model_path.with_suffix(RUN_ID_SUFFIX).read_text().strip() or None
+    except OSError:
+        return None
+
+
+def _check_run_folder(args: argparse.Namespace, out: Path) -> str:
+    """The id of the run ``out`` holds: on ``--resume`` its own (a new one for a run from before ids),
+    for a fresh run a new one. ValueError for a fresh run into a folder holding another run's files
+    (its checkpoints would later be resumed as this run's)."""
+    if args.resume:
+        return run_id_of(out) or uuid.uuid4().hex
+    found = run_files(out)
+    if found:
+        shown = ", ".join(found[:3]) + (f" and {len(found) - 3} more" if len(found) > 3 else "")
+        raise ValueError(
+            f"--out: {out} holds another run's files ({shown}); continue that run with --resume, or give "
+            "another --out"
+        )
+    return uuid.uuid4().hex
 
 
 # --- the run, step by step ------------------------------------------------------------------------------
@@ -747,6 +850,7 @@ class RunConfig:
         callbacks (class name, keyword arguments).
         train_seed: the first training environment's seed (the training range);
         eval_seed: the first evaluation environment's seed (selection seeds).
+        run_id: the run's identity (run.json's ``run_id``, and every checkpoint's identity file).
     """
 
     args: argparse.Namespace
@@ -765,6 +869,7 @@ class RunConfig:
     shaping: dict[str, Any] | None = None
     settle: dict[str, Any] | None = None
     callbacks: tuple[tuple[str, dict[str, Any]], ...] = ()
+    run_id: str = ""
 
     @property
     def ckpt_dir(self) -> Path:
@@ -810,7 +915,11 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         settle = settle_of(hp)
         callbacks = tuple(callbacks_of(hp))
         make_callbacks(callbacks)  # a bad argument is a usage error now, not after the envs are built
+        check_hyperparam_types(algo_kwargs, algo_cls)
         _check_out(out)
+        run_id = _check_run_folder(args, out)
+        if args.resume:
+            check_evaluations(out / "evaluations.npz", args.eval_episodes)
     except (TypeError, ValueError) as err:
         parser.error(str(err))
     # the seed protocol (docs/model.md §9): training envs from their own range, the evaluation that keeps
@@ -832,6 +941,7 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         shaping=shaping,
         settle=settle,
         callbacks=callbacks,
+        run_id=run_id,
     )
 
 
@@ -881,12 +991,31 @@ def _remove_stray_files(cfg: RunConfig) -> None:
         stray.unlink(missing_ok=True)
 
 
+def own_checkpoints(cfg: RunConfig) -> list[tuple[Path, Path | None, Path | None]]:
+    """The checkpoints of the run being resumed, newest first (:func:`checkpoints`): those whose
+    identity file names ``run.json``'s ``run_id``; the others (another run's, left in the folder) are
+    skipped, said on stderr. A run from before ids (no ``run_id`` in run.json) keeps all of them."""
+    found = checkpoints(cfg.ckpt_dir)
+    own_id = run_id_of(cfg.out)
+    if own_id is None:
+        return found
+    own = [c for c in found if checkpoint_run_id(c[0]) == own_id]
+    foreign = [c[0].name for c in found if checkpoint_run_id(c[0]) != own_id]
+    if foreign:
+        print(
+            f"train.py: skipping {', '.join(foreign)}: not saved by the run in {cfg.out} (run.json's run_id "
+            f"{own_id})",
+            file=sys.stderr,
+        )
+    return own
+
+
 def resume(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
     """``--resume``: (model, training env, checkpoint) of the newest checkpoint that loads, skipping
     (and saying) the newer ones that do not; (None, env, None) when there is no checkpoint (a fresh
-    start); None when there are checkpoints and none loads."""
-    _remove_stray_files(cfg)
-    found = checkpoints(cfg.ckpt_dir)
+    start); None when there are checkpoints and none loads. Only the run's own checkpoints are
+    candidates (:func:`own_checkpoints`)."""
+    found = own_checkpoints(cfg)
     if not found:
         print(f"train.py: no checkpoint in {cfg.ckpt_dir}; starting afresh", file=sys.stderr)
         return None, train_env, None
@@ -938,6 +1067,56 @@ def build_model(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] 
     return model, train_env, resumed
 
 
+def _failing_key(cfg: RunConfig, train_env: Any) -> str | None:
+    """The key of the YAML block that alone makes the model (or its normalisation) fail to build: each
+    of ``normalize``, ``policy`` and the algorithm's keywords tried on its own over the defaults, or
+    None if none fails alone (then it is their combination)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if cfg.normalize:
+        try:
+            VecNormalize(train_env, **cfg.normalize)
+        except Exception:  # noqa: BLE001 - whatever the constructor raises, this key is the culprit
+            return "normalize"
+    trials = [("policy", {}), *((key, {key: value}) for key, value in cfg.algo_kwargs.items())]
+    for key, kwargs in trials:
+        policy = cfg.hp.get("policy", "MlpPolicy") if key == "policy" else "MlpPolicy"
+        try:
+            cfg.algo_cls(policy, train_env, device="cpu", verbose=0, **kwargs)
+        except Exception:  # noqa: BLE001
+            return key
+    return None
+
+
+def build_model_checked(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
+    """:func:`build_model`, where a model the block's hyperparameters cannot build (``batch_size: 0``,
+    an unknown policy or policy keyword, a bad ``normalize`` keyword) is a usage error naming the key,
+    before anything is written."""
+    try:
+        return build_model(cfg, train_env)
+    except Exception as err:  # noqa: BLE001 - any constructor error is one line naming the key
+        key = _failing_key(cfg, train_env)
+        where = f"{key!r}" if key is not None else "the combination of its hyperparameters"
+        cfg.parser.error(
+            f"config {cfg.config_path}: {where}: {cfg.algo_cls.__name__} cannot be built "
+            f"({type(err).__name__}: {err})"
+        )
+
+
+def bind_callbacks(cfg: RunConfig, model: Any, callbacks: Sequence[Any]) -> None:
+    """Bind the block's callbacks that hook into the training batch (their ``bind``, e.g.
+    :class:`~agents.learning.start_curriculum.StartCurriculum`'s autoreset hook) now, as learning would
+    at its start: a batch a callback cannot work on is a usage error before anything is written."""
+    venv = model.get_env().unwrapped
+    native = getattr(venv, "venv", venv)
+    for callback in callbacks:
+        if hasattr(callback, "bind"):
+            try:
+                callback.bind(native)
+            except (TypeError, ValueError) as err:
+                cfg.parser.error(f"callback: {err}")
+
+
 def build_callbacks(cfg: RunConfig, train_env: Any, eval_env: Any) -> tuple[Any, ...]:
     """Step 4, the callbacks: (checkpoints every ``--checkpoint-freq`` steps; the evaluation on
     selection seeds every ``--eval-freq`` steps, which keeps the best model and its normalisation; the
@@ -958,7 +1137,7 @@ def build_callbacks(cfg: RunConfig, train_env: Any, eval_env: Any) -> tuple[Any,
 
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
-                save_checkpoint(self.model, ckpt_dir)
+                save_checkpoint(self.model, ckpt_dir, cfg.run_id)
             return True
 
     class SaveBest(BaseCallback):
@@ -1007,27 +1186,37 @@ def build_callbacks(cfg: RunConfig, train_env: Any, eval_env: Any) -> tuple[Any,
     return (checkpoint, evaluation, *make_callbacks(cfg.callbacks), WallClock())
 
 
+def check_evaluations(path: Path, eval_episodes: int) -> None:
+    """``--resume``'s check of the evaluation history, before any work: ValueError for an
+    ``evaluations.npz`` that does not load or is damaged (continuing without it would let the next
+    evaluation replace ``best_model.zip`` whatever the earlier best scored), or whose evaluations ran
+    another number of episodes than ``--eval-episodes``."""
+    try:
+        history = read_evaluations(path)
+    except ValueError as err:
+        raise ValueError(
+            f"--resume: {err}; repair or remove it (the evaluation history then starts afresh)"
+        ) from None
+    if history is None or not len(history["timesteps"]):
+        return
+    episodes = history["results"].shape[1]
+    if episodes != eval_episodes:
+        raise ValueError(
+            f"--eval-episodes {eval_episodes} differs from the {episodes} episodes of each evaluation in "
+            f"{path}; resume with --eval-episodes {episodes}"
+        )
+
+
 def continue_evaluations(cfg: RunConfig, evaluation: Any, model: Any) -> None:
     """On ``--resume``: the evaluation history of ``evaluations.npz`` up to the resumed checkpoint
     continues, and ``best_model.zip`` is replaced only by a model that beats every earlier
-    evaluation. A different ``--eval-episodes`` than the history's is a usage error."""
+    evaluation (the file was checked by :func:`check_evaluations` before any work)."""
     import numpy as np
 
-    history = _previous_evaluations(cfg.evaluations)
-    if history is not None and (problem := _evaluations_problem(history)):
-        cfg.parser.error(
-            f"--resume: {cfg.evaluations} is damaged: {problem}; repair or remove it (the evaluation "
-            "history then starts afresh)"
-        )
+    history = read_evaluations(cfg.evaluations)
     if history is None or not len(history["timesteps"]):
         return
-    args = cfg.args
     results = np.asarray(history["results"], dtype=float)
-    if results.ndim != 2 or results.shape[1] != args.eval_episodes:
-        cfg.parser.error(
-            f"--eval-episodes {args.eval_episodes} differs from the {results.shape[-1]} episodes "
-            f"of each evaluation in {cfg.evaluations}; resume with --eval-episodes {results.shape[-1]}"
-        )
     keep = np.asarray(history["timesteps"]) <= model.num_timesteps  # not the skipped checkpoints'
     evaluation.evaluations_timesteps = [int(t) for t in history["timesteps"][keep]]
     evaluation.evaluations_results = [list(map(float, r)) for r in results[keep]]
@@ -1046,6 +1235,7 @@ def run_metadata(cfg: RunConfig, train_env: Any, argv: Sequence[str] | None) -> 
     """What ``run.json`` records before learning: the options, the configuration, the observation's
     names, the seed ranges and the command line."""
     return {
+        "run_id": cfg.run_id,
         "algo": cfg.args.algo,
         "seed": cfg.args.seed,
         "n_envs": cfg.n_envs,
@@ -1099,7 +1289,7 @@ def learn(
             tb_log_name=cfg.args.algo,
         )
     except KeyboardInterrupt:
-        save_checkpoint(model, cfg.ckpt_dir)
+        save_checkpoint(model, cfg.ckpt_dir, cfg.run_id)
         # the wall time so far, so that a --resume adds it to its own
         meta.update(wall_time_s=time.time() - start + earlier[0], interrupted_at=model.num_timesteps)
         if cfg.schedule:
@@ -1176,11 +1366,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     set_random_seed(args.seed)
     torch.set_num_threads(args.num_threads)
     train_env, eval_env = build_envs(cfg)
-    built = build_model(cfg, train_env)
+    built = build_model_checked(cfg, train_env)
     if built is None:
         return 1
     model, train_env, resumed = built
     callbacks = build_callbacks(cfg, train_env, eval_env)
+    bind_callbacks(cfg, model, callbacks)
+    # every check has passed: from here on the run folder is written
+    _make_out(cfg.out)
+    if args.resume:
+        _remove_stray_files(cfg)
+    if resumed is not None and checkpoint_run_id(resumed) != cfg.run_id:  # a run from before ids
+        _write_text(resumed.with_suffix(RUN_ID_SUFFIX), cfg.run_id)
     if resumed is not None:  # continue the evaluation history, and keep the best model unless beaten
         continue_evaluations(cfg, callbacks[1], model)
     meta = run_metadata(cfg, train_env, argv)

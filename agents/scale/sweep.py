@@ -40,7 +40,6 @@ Sweep file keys::
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import io
@@ -56,6 +55,7 @@ from typing import Any
 
 from crane_env.envs.tracks import SELECTION_SEEDS
 
+from ..cli_errors import CliParser
 from ..learning import training
 
 ENV_KEYS = ("wind_speed", "randomize_load")  # trial parameters that set the environment
@@ -290,7 +290,10 @@ def run_trial(params: dict[str, Any]) -> None:
     trial_dir = Path(tune.get_context().get_trial_dir())
     run = trial_dir / "run"
     start = time.time()
-    train_trial(train_argv(params, run))
+    argv = train_argv(params, run)
+    if (run / "run.json").exists():  # a restarted trial continues its own run (a fresh one is refused)
+        argv.append("--resume")
+    train_trial(argv)
     metrics = trial_metrics(run, params, trial_dir / "benchmark")
     metrics["train_and_benchmark_s"] = time.time() - start
     tune.report(metrics)
@@ -451,7 +454,7 @@ def plot(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
 
 # --- the command ------------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = CliParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", type=Path, required=True, help="sweep file (e.g. sweeps/smoke.yml)")
     parser.add_argument(
         "--out",

@@ -295,10 +295,18 @@ class CraneWindVectorEnv(VectorEnv):
                 raise ValueError(f"options: expected {self.num_envs} option dicts, got {len(per_env)}")
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, (bool, np.bool_, str, bytes, dict)):
+            # True is an int to Python, not a seed (the single env refuses it too)
+            raise ValueError(f"seed: expected None, an integer >= 0 or one per sub-environment, got {seed!r}")
         elif isinstance(seed, (int, np.integer)):
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
-            seeds = list(seed)
+            try:
+                seeds = list(seed)
+            except TypeError:  # 1.5, an object: not a seed nor a sequence of them
+                raise ValueError(
+                    f"seed: expected None, an integer >= 0 or one per sub-environment, got {seed!r}"
+                ) from None
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
         return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seeds)], per_env

@@ -130,6 +130,9 @@ class TrackMixtureVectorEnv(CraneWindVectorEnv):
         return [tuple(o.with_reset_options(opts) for o in self.track_options) for opts in per_env]
 
     def _reset_many(self, indices: np.ndarray, options: Sequence[Any] | None = None) -> None:
+        # at an autoreset (no options) the hook, if set, is called once the track is drawn (so it may
+        # read :attr:`tracks`); its EnvOptions, or None for the drawn track's own, draw the episode
+        hook = self.autoreset_options if options is None else None
         for j, i in enumerate(indices):
             rng = self._rngs[i]
             if rng is None:
@@ -140,9 +143,10 @@ class TrackMixtureVectorEnv(CraneWindVectorEnv):
             episode_seed = int(rng.integers(2**63))
             episode_rng, _ = seeding.np_random(episode_seed)
             self._track_of[i] = k
-            self._start_episode(
-                i, draw_episode(episode_rng, (self.track_options if options is None else options[j])[k])
-            )
+            episode_options = (self.track_options if options is None else options[j])[k]
+            if hook is not None:
+                episode_options = hook(int(i)) or episode_options
+            self._start_episode(i, draw_episode(episode_rng, episode_options))
         self._start(indices)
 
     def _start(self, indices: np.ndarray) -> None:

@@ -12,7 +12,7 @@ mixture of tracks). Needs the ``train`` extra (stable-baselines3).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, MutableMapping, Sequence
+from collections.abc import Iterator, MutableMapping, Sequence
 from itertools import repeat
 from typing import Any
 
@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from .contract import unbatch_info
 from .crane_wind_vector import CraneWindVectorEnv
+from .mixture_vector import TrackMixtureVectorEnv
 from .tracks import track
 
 __all__ = ["CraneWindSB3VecEnv", "LazyInfo"]
@@ -127,8 +128,6 @@ class CraneWindSB3VecEnv(VecEnv):
     def __init__(self, num_envs: int = 1, *, env_id: str | None = None, **env_kwargs: Any) -> None:
         venv_class: type[CraneWindVectorEnv] = CraneWindVectorEnv
         if env_id == "CraneWindMixture-v0":
-            from .mixture_vector import TrackMixtureVectorEnv
-
             venv_class = TrackMixtureVectorEnv
         elif env_id is not None:
             try:
@@ -139,6 +138,8 @@ class CraneWindSB3VecEnv(VecEnv):
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.render_mode = self.venv.render_mode
         self._actions = np.zeros((num_envs, 4))
+        #: Attributes set on single sub-environments (:meth:`set_attr`), one dict per sub-environment.
+        self._set_attrs: list[dict[str, Any]] = [{} for _ in range(num_envs)]
         #: The last reset's or step's info as the batch's arrays (keys of the single env's info, each
         #: (N,) or (N, k)), for wrappers that read one entry of every sub-environment each step without
         #: building N dicts. Where an episode ended in that step, its row is the new episode's first
@@ -186,23 +187,98 @@ class CraneWindSB3VecEnv(VecEnv):
         frames = self.venv.render()
         return list(frames) if frames is not None else [None] * self.num_envs
 
-    def _targets(self, indices: VecEnvIndices) -> Iterable[int]:
-        return self._get_indices(indices)
+    # --- SB3's per-sub-environment calls: the calls of DummyVecEnv over the single env ----------
+    # The sub-environments share one batch: what differs between them (the episode, its generator, the
+    # track of a mixture) is read per index; what they share (spaces, names, options of a track) is the
+    # batch's. A reset or render of one sub-environment touches that one only.
+
+    def _targets(self, indices: VecEnvIndices) -> list[int]:
+        targets = [int(i) for i in self._get_indices(indices)]
+        for i in targets:
+            if not 0 <= i < self.num_envs:
+                raise IndexError(f"indices: {i} is not a sub-environment of {self.num_envs}")
+        return targets
+
+    def _sub_attr(self, attr_name: str, i: int) -> Any:
+        """Sub-environment ``i``'s ``attr_name``, as the single env (CraneWindEnv or the mixture) has it."""
+        venv = self.venv
+        if attr_name in self._set_attrs[i]:
+            return self._set_attrs[i][attr_name]
+        if attr_name == "observation_space":
+            return venv.single_observation_space
+        if attr_name == "action_space":
+            return venv.single_action_space
+        if attr_name == "np_random":
+            return venv._rngs[i]
+        if attr_name == "episode":
+            return venv._episodes[i]
+        if isinstance(venv, TrackMixtureVectorEnv):  # the current episode's track and its options
+            if attr_name == "track":
+                return venv.tracks[i]
+            if attr_name == "options":
+                return venv.track_options[venv.track_names.index(venv.tracks[i])]
+        return getattr(venv, attr_name)
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.venv, attr_name)
-        return [value for _ in self._targets(indices)]
+        return [self._sub_attr(attr_name, i) for i in self._targets(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError(
-            "CraneWindSB3VecEnv: the sub-environments share their attributes; set them on .venv"
-        )
+        """Set an attribute of the named sub-environments. One the batch itself holds (its options,
+        spaces, render mode, ...) cannot differ between sub-environments: AttributeError; set it on
+        ``.venv`` for all of them."""
+        if hasattr(self.venv, attr_name) or attr_name in ("np_random", "episode", "track"):
+            raise AttributeError(
+                f"CraneWindSB3VecEnv: the sub-environments share {attr_name!r}; set it on .venv for all of them"
+            )
+        for i in self._targets(indices):
+            self._set_attrs[i][attr_name] = value
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
     ) -> list[Any]:
-        method = getattr(self.venv, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._targets(indices)]
+        """Call ``method_name`` of each named sub-environment: ``reset`` (the single env's ``seed`` and
+        ``options``: that sub-environment alone starts a new episode; returns its (obs, info)),
+        ``render`` (its frame), or a callable attribute set with :meth:`set_attr`."""
+        targets = self._targets(indices)
+        if method_name == "reset":
+            return [self._reset_sub(i, *method_args, **method_kwargs) for i in targets]
+        if method_name == "render":
+            frames = self.get_images()
+            return [frames[i] for i in targets]
+        results = []
+        for i in targets:
+            method = self._set_attrs[i].get(method_name)
+            if not callable(method):
+                raise AttributeError(
+                    f"CraneWindSB3VecEnv: {method_name!r} cannot be called on one sub-environment of the "
+                    "batch (reset and render can); call it on .venv for all of them"
+                )
+            results.append(method(*method_args, **method_kwargs))
+        return results
+
+    def _reset_sub(
+        self, i: int, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset sub-environment ``i`` alone, as the single env's ``reset(seed=, options=)``; validated
+        (ValueError) before anything changes."""
+        from gymnasium.utils import seeding
+
+        from .episode import check_seed
+
+        venv = self.venv
+        checked = check_seed(seed)
+        episode_options = venv._episode_options([options])
+        if checked is not None or venv._rngs[i] is None:
+            venv._rngs[i] = seeding.np_random(checked)[0]
+        # the arrays the last reset or step returned are the caller's: write the new episode into copies
+        venv._obs, venv._infos = venv._obs.copy(), venv._infos.copy()
+        index = np.array([i])
+        venv._reset_many(index, episode_options)
+        venv._needs_reset[i] = False
+        mask = np.zeros(self.num_envs, dtype=bool)
+        mask[i] = True
+        info = unbatch_info(venv._batch_info(mask, copy=True), i)
+        return venv._obs[i].copy(), info
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._targets(indices)]
