@@ -135,11 +135,11 @@ class CraneWindSB3VecEnv(VecEnv):
             except ValueError as e:
                 raise ValueError(f"env_id: {e}") from None
         self.venv = venv_class(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
+        #: Attributes set on single sub-environments (:meth:`set_attr`), one dict per sub-environment.
+        self._set_attrs: list[dict[str, Any]] = [{} for _ in range(num_envs)]
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.render_mode = self.venv.render_mode
         self._actions = np.zeros((num_envs, 4))
-        #: Attributes set on single sub-environments (:meth:`set_attr`), one dict per sub-environment.
-        self._set_attrs: list[dict[str, Any]] = [{} for _ in range(num_envs)]
         #: The last reset's or step's info as the batch's arrays (keys of the single env's info, each
         #: (N,) or (N, k)), for wrappers that read one entry of every sub-environment each step without
         #: building N dicts. Where an episode ended in that step, its row is the new episode's first
