@@ -27,6 +27,7 @@ __all__ = [
     "at_least",
     "load_agents",
     "output_file_problem",
+    "output_folder_problem",
     "positive_finite",
     "usage_error",
 ]
@@ -97,6 +98,22 @@ def output_file_problem(path: Path) -> str | None:
     if path.is_dir():
         return f"{path} is a folder"
     parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"{parent} is not a folder"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"{parent} is not writable"
+    return None
+
+
+def output_folder_problem(folder: Path) -> str | None:
+    """None if files can be written into ``folder`` (made if needed), else why not. Nothing is
+    created: ``folder`` must be a writable folder, or the nearest existing folder above it must be."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        return f"{folder} is not a folder"
+    parent = folder
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():

@@ -167,8 +167,8 @@ def test_resume_refuses_when_no_checkpoint_loads(ppo_run: Path, tmp_path: Path) 
     for zip_ in (out / "checkpoints").glob("rl_model_*_steps.zip"):
         _truncate(zip_)
     res = _resume_ppo(out, 768)
-    assert res.returncode == 1 and "Traceback" not in res.stderr
-    assert "none of the 2 checkpoints" in res.stderr
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "--resume: none of the 2 checkpoints" in res.stderr.strip().splitlines()[-1]
 
 
 #: agents.learning.training.main, killed by SIGKILL halfway through writing its second replay buffer checkpoint.

@@ -23,7 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TypeVar
 
-from ..cli_errors import CliParser
+from ..cli_errors import CliParser, output_folder_problem
 from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
@@ -56,15 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _writable(folder: Path) -> str | None:
-    """None if files can be written into ``folder`` (created if needed), else why not."""
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        return f"{exc.strerror or exc}"
-    return None
+    """None if files can be written into ``folder`` (created later, when the results are written),
+    else why not; nothing is created, so a refused command leaves no folder behind."""
+    return output_folder_problem(folder)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

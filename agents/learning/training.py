@@ -1032,12 +1032,10 @@ def resume(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | Non
         why = f" (skipped the newer {', '.join(skipped)}: they do not load)" if skipped else ""
         print(f"train.py: resuming from {ckpt[0].name} at {model.num_timesteps} steps{why}")
         return model, train_env, ckpt[0]
-    print(
-        f"train.py: none of the {len(found)} checkpoints in {cfg.ckpt_dir} loads (see above); remove "
-        "them to start afresh, or run without --resume",
-        file=sys.stderr,
+    cfg.parser.error(
+        f"--resume: none of the {len(found)} checkpoints in {cfg.ckpt_dir} loads (see above); remove "
+        "them to start afresh"
     )
-    return None
 
 
 def build_model(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
@@ -1345,9 +1343,9 @@ def benchmark_run(out: Path, episodes: int) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Train, save and (with ``--benchmark-episodes``) benchmark one run; ``argv`` defaults to
-    ``sys.argv[1:]``. Returns the exit status: 0 when done, 1 when ``--resume`` finds checkpoints of which
-    none loads, 130 when interrupted (Ctrl-C) after saving a checkpoint that ``--resume`` continues from.
-    Usage errors exit 2 (argparse) before any work starts.
+    ``sys.argv[1:]``. Returns the exit status: 0 when done, 130 when interrupted (Ctrl-C) after saving a
+    checkpoint that ``--resume`` continues from. Usage errors (a damaged run folder too, such as one
+    whose checkpoints none loads) exit 2 with one line before any work starts.
 
     The steps, in order: options (:func:`parse_args`) -> :func:`configure` -> :func:`build_envs` ->
     :func:`build_model` -> :func:`build_callbacks` (and :func:`continue_evaluations` on a resume) ->
