@@ -39,9 +39,12 @@ Every file of a run is written all or nothing (a temporary file renamed over the
 Ctrl-C mid-save leaves the previous file, never a truncated one. ``--resume`` continues from the newest
 checkpoint whose model, VecNormalize statistics and (SAC) replay buffer all load, saying which newer ones
 it skipped and why, and it keeps the evaluation history and the best mean reward, so ``evaluations.npz``
-grows and ``best_model.zip`` is replaced only by a better model. Usage errors (a missing or malformed
-config, an unknown hyperparameter, an --out that cannot be written) stop before any work, with one line
-and exit status 2.
+grows and ``best_model.zip`` is replaced only by a better model. A run folder has an identity
+(``run.json``'s ``run_id``, repeated beside every checkpoint): a fresh run refuses an ``--out`` holding
+another run's files, and ``--resume`` continues only its own run's checkpoints. Usage errors (a missing
+or malformed config, an unknown hyperparameter, a value the model, its normalisation or its callbacks
+cannot be built with, a damaged evaluation history on ``--resume``, an --out that cannot be written)
+stop before any file is written, with one line and exit status 2.
 
 Steps are environment steps of one sub-environment (0.1 s of simulated time each); every count
 below (``--timesteps``, ``--eval-freq``, ``--checkpoint-freq``) is summed over the sub-environments.

@@ -236,7 +236,8 @@ class CraneWindVectorEnv(VectorEnv):
         self._step_batch = batch_stepper(n, self.num_threads)
         #: Optional hook, None by default: called with a sub-environment's index at each of its
         #: autoresets, it returns the EnvOptions (or None: :attr:`options`) that sub-environment's next
-        #: episode is drawn with. A training-only curriculum sets it
+        #: episode is drawn with (the mixture batch calls it once the track is drawn, which
+        #: ``tracks`` then names; None: that track's options). A training-only curriculum sets it
         #: (:class:`agents.learning.start_curriculum.StartCurriculum`); ``reset()`` never calls it.
         self.autoreset_options: Callable[[int], EnvOptions | None] | None = None
 
