@@ -17,11 +17,13 @@ from itertools import repeat
 from typing import Any
 
 import numpy as np
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from .contract import unbatch_info
 from .crane_wind_vector import CraneWindVectorEnv
+from .episode import check_seed
 from .mixture_vector import TrackMixtureVectorEnv
 from .tracks import track
 
@@ -261,10 +263,6 @@ class CraneWindSB3VecEnv(VecEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset sub-environment ``i`` alone, as the single env's ``reset(seed=, options=)``; validated
         (ValueError) before anything changes."""
-        from gymnasium.utils import seeding
-
-        from .episode import check_seed
-
         venv = self.venv
         checked = check_seed(seed)
         episode_options = venv._episode_options([options])
