@@ -761,9 +761,7 @@ def _check_out(out: Path) -> None:
     for folder in (out, out / "checkpoints"):
         if folder.exists() and not folder.is_dir():
             raise ValueError(f"--out: {folder} exists and is not a folder")
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
+    parent = next(p for p in (out, *out.parents) if p.exists())  # the nearest existing folder
     if not parent.is_dir():
         raise ValueError(f"--out: cannot write to {out}: {parent} is not a folder")
     for folder in (parent, out / "checkpoints"):
@@ -1013,10 +1011,10 @@ def own_checkpoints(cfg: RunConfig) -> list[tuple[Path, Path | None, Path | None
     return own
 
 
-def resume(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
+def resume(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None]:
     """``--resume``: (model, training env, checkpoint) of the newest checkpoint that loads, skipping
     (and saying) the newer ones that do not; (None, env, None) when there is no checkpoint (a fresh
-    start); None when there are checkpoints and none loads. Only the run's own checkpoints are
+    start); a usage error (exit status 2) when there are checkpoints and none loads. Only the run's own checkpoints are
     candidates (:func:`own_checkpoints`)."""
     found = own_checkpoints(cfg)
     if not found:
@@ -1041,18 +1039,15 @@ def resume(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | Non
     )
 
 
-def build_model(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
+def build_model(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None]:
     """Step 3, the model: (model, training env, the checkpoint resumed from or None). With ``--resume``
     the newest checkpoint that loads (:func:`resume`), else a new model on the (normalised) training
-    env. None when ``--resume`` finds checkpoints of which none loads."""
+    env. A usage error when ``--resume`` finds checkpoints of which none loads."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     model, resumed = None, None
     if cfg.args.resume:
-        loaded = resume(cfg, train_env)
-        if loaded is None:
-            return None
-        model, train_env, resumed = loaded
+        model, train_env, resumed = resume(cfg, train_env)
     if model is None:
         if cfg.normalize:
             train_env = VecNormalize(train_env, **cfg.normalize)
@@ -1089,7 +1084,7 @@ def _failing_key(cfg: RunConfig, train_env: Any) -> str | None:
     return None
 
 
-def build_model_checked(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None] | None:
+def build_model_checked(cfg: RunConfig, train_env: Any) -> tuple[Any, Any, Path | None]:
     """:func:`build_model`, where a model the block's hyperparameters cannot build (``batch_size: 0``,
     an unknown policy or policy keyword, a bad ``normalize`` keyword) is a usage error naming the key,
     before anything is written."""
@@ -1367,10 +1362,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     set_random_seed(args.seed)
     torch.set_num_threads(args.num_threads)
     train_env, eval_env = build_envs(cfg)
-    built = build_model_checked(cfg, train_env)
-    if built is None:
-        return 1
-    model, train_env, resumed = built
+    model, train_env, resumed = build_model_checked(cfg, train_env)
     callbacks = build_callbacks(cfg, train_env, eval_env)
     bind_callbacks(cfg, model, callbacks)
     # every check has passed: from here on the run folder is written
