@@ -6,7 +6,7 @@ A clocked residual (``agents/learning/residual.py``) sets its reference's clock 
 track, the mean rate over the first ``--seconds`` of the episodes and the mean a₅ it stands for.
 Selection seeds only (1000–1999): a diagnostic, it never looks at evaluation seeds.
 
-    python experiments/residual_clock.py ppo runs/sel_ppo_res_s41 [--episodes 20] [--seconds 10]
+    python experiments/residual_clock.py ppo_residual runs/sel_ppo_res_s41 [--episodes 20] [--seconds 10]
 """
 
 from __future__ import annotations
@@ -44,7 +44,9 @@ def mean_rates(agent: ResidualAgent, track_id: str, seeds: range, steps: int) ->
 
 def main(argv: list[str] | None = None) -> int:
     parser = selection_parser(__doc__.split("\n\n")[0], episodes=20)
-    parser.add_argument("agents", nargs="+", help="clocked residuals: names (ppo, sac) or run folders")
+    parser.add_argument(
+        "agents", nargs="+", help="clocked residuals: names (ppo_residual, sac_residual) or run folders"
+    )
     parser.add_argument("--seconds", type=float, default=10.0, help="from the start of each episode (s)")
     args = parser.parse_args(argv)
     seeds = selection_seeds(parser, args)

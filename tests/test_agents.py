@@ -75,19 +75,27 @@ def test_check_action() -> None:
 def test_unknown_agent_and_missing_model_raise() -> None:
     with pytest.raises(ValueError, match="^name_or_path"):
         agents.load_agent("dqn")
-    if not (agents.MODELS_DIR / "ppo").exists():
-        with pytest.raises(FileNotFoundError, match="ppo"):
-            agents.load_agent("ppo")
+    if not (agents.MODELS_DIR / "ppo_residual").exists():
+        with pytest.raises(FileNotFoundError, match="ppo_residual"):
+            agents.load_agent("ppo_residual")
+
+
+@pytest.mark.parametrize(("old", "new"), [("ppo", "ppo_residual"), ("sac", "sac_residual")])
+def test_the_old_names_load_the_renamed_residuals_with_a_warning(old: str, new: str) -> None:
+    with pytest.warns(DeprecationWarning, match=new):
+        agent = agents.load_agent(old)
+    assert agent.name.startswith(f"{new} (residual on lqr_fast")
+    assert old not in agents.AGENT_NAMES and new in agents.TRAINED_NAMES
 
 
 #: shipped model -> (the hyperparameter file in agents/learning/hyperparams/, its block) it was trained with
 SHIPPED_CONFIGS = {
-    "ppo": ("ppo.yml", "CraneWindMixture-v0"),
-    "sac": ("sac.yml", "CraneWindMixture-v0"),
+    "ppo_residual": ("ppo.yml", "CraneWindMixture-v0"),
+    "sac_residual": ("sac.yml", "CraneWindMixture-v0"),
     "ppo_plain": ("ppo_plain.yml", "CraneWindMixture-v0"),
 }
 #: what each shipped model is: a per-step residual on lqr_fast, a clock schedule of it, or plain
-SHIPPED_KINDS = {"ppo": "residual", "sac": "residual", "ppo_plain": "plain"}
+SHIPPED_KINDS = {"ppo_residual": "residual", "sac_residual": "residual", "ppo_plain": "plain"}
 
 
 @pytest.mark.parametrize("name", agents.TRAINED_NAMES)
@@ -103,6 +111,7 @@ def test_shipped_models_load_and_act(name: str) -> None:
 
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
     kind = SHIPPED_KINDS[name]
+    assert agents.kind_of(name) == kind  # what the leaderboard's kind column says
     if kind == "plain":
         assert not meta.get("schedule") and not meta.get("residual")
         assert not isinstance(agent, (ScheduledAgent, ResidualAgent))
@@ -272,9 +281,9 @@ def shipped_copy(tmp_path):
     """A copy of the shipped PPO run folder, to break."""
     import shutil
 
-    if not (agents.MODELS_DIR / "ppo").exists():
-        pytest.skip("no shipped ppo model")
-    return shutil.copytree(agents.MODELS_DIR / "ppo", tmp_path / "ppo")
+    if not (agents.MODELS_DIR / "ppo_residual").exists():
+        pytest.skip("no shipped ppo_residual model")
+    return shutil.copytree(agents.MODELS_DIR / "ppo_residual", tmp_path / "ppo_residual")
 
 
 def _refused(run, kind: type[Exception], *fragments: str) -> str:

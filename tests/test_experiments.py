@@ -249,11 +249,11 @@ def test_the_start_distance_script_scores_the_moved_starts() -> None:
 
 
 def test_residual_clock_reads_the_rate_the_policy_sets_and_refuses_other_agents() -> None:
-    """The shipped ppo (a clocked residual on lqr_fast) over its first 0.5 s: a row per track, each rate
+    """The shipped ppo_residual (a clocked residual on lqr_fast) over its first 0.5 s: a row per track, each rate
     within the clock's authority around 1.1 and the a₅ it stands for; an agent without a clock: exit 2."""
-    res = _script(EXPERIMENTS / "residual_clock.py", *["ppo", "--episodes", "1", "--seconds", "0.5"])
+    res = _script(EXPERIMENTS / "residual_clock.py", *["ppo_residual", "--episodes", "1", "--seconds", "0.5"])
     assert res.returncode == 0, res.stderr[-2000:]
-    rows = [line.split(" | ") for line in res.stdout.splitlines() if line.startswith("| ppo |")]
+    rows = [line.split(" | ") for line in res.stdout.splitlines() if line.startswith("| ppo_residual |")]
     assert [r[1] for r in rows] == ["paper", "pick_and_place", "noisy", "storm"]
     for r in rows:
         rate, a5 = float(r[2]), float(r[3].rstrip(" |"))
@@ -261,5 +261,5 @@ def test_residual_clock_reads_the_rate_the_policy_sets_and_refuses_other_agents(
     refused = _script(EXPERIMENTS / "residual_clock.py", *["lqr", "--episodes", "1"])
     assert refused.returncode == 2 and "not a clocked residual" in refused.stderr
     assert (
-        _script(EXPERIMENTS / "residual_clock.py", *["ppo", "--seed", "0"]).returncode == 2
+        _script(EXPERIMENTS / "residual_clock.py", *["ppo_residual", "--seed", "0"]).returncode == 2
     )  # evaluation seeds

@@ -8,6 +8,7 @@
   the records of one episode at a time;
 * :mod:`.report`: results.csv, summary.json / .md, the leaderboard (and the README's);
 * :mod:`.plots`: one figure per track;
+* :mod:`.evaluation`: :func:`evaluate`, your own agent from Python;
 * :mod:`.cli`: ``python -m agents.benchmark``.
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 from crane_env.metrics import EpisodeMetrics, aggregate, episode_metrics
 
+from .evaluation import Evaluation, evaluate
 from .report import format_leaderboard, format_summary, summarise, write_outputs
 from .runner import EpisodeRecord, run, run_episode
 from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, TRACKS, resolve_tracks
@@ -25,8 +27,10 @@ __all__ = [
     "TRACKS",
     "EpisodeMetrics",
     "EpisodeRecord",
+    "Evaluation",
     "aggregate",
     "episode_metrics",
+    "evaluate",
     "format_leaderboard",
     "format_summary",
     "resolve_tracks",

@@ -1,9 +1,10 @@
 """The benchmark's command line::
 
     python -m agents.benchmark --tracks paper,pick_and_place,noisy,storm \\
-        --agents replay,direct_zv,ppo,sac --episodes 100 --seed 0 --out results/benchmark
+        --agents replay,lqr_fast,ppo_residual,my_agent:MyAgent --episodes 100 --seed 0 --out results/benchmark
 
-runs every agent on the same episodes (seeds ``seed .. seed + episodes − 1``) of every track on all
+runs every agent (a registry name, a ``train.py`` run folder, an rl-zoo3 log folder, or your own
+``module:Class`` / ``path/to/file.py:Class``) on the same episodes on the same episodes (seeds ``seed .. seed + episodes − 1``) of every track on all
 cores, then writes ``results.csv``, ``summary.json``, ``summary.md``, ``leaderboard.md`` and one
 figure per track into ``--out``. ``--readme README.md`` also replaces the README's leaderboard.
 Usage errors (a bad seed, an unknown agent or track, an output folder that cannot be written, a
@@ -37,7 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--tracks", default="all", help="comma-separated: paper,pick_and_place,noisy,storm (default all)"
     )
     p.add_argument(
-        "--agents", required=True, help="comma-separated names for agents.load_agent, or run folders"
+        "--agents",
+        required=True,
+        help="comma-separated: registry names (agents.AGENT_NAMES), train.py run folders, rl-zoo3 log "
+        "folders, or your own module:Class / path/to/file.py:Class",
     )
     p.add_argument("--episodes", type=int, default=100, help="episodes per agent and track (default 100)")
     p.add_argument(
@@ -95,13 +99,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(f"--readme: {args.readme}: {problem}")
     if args.figures is not None and (problem := _writable(args.figures)):
         parser.error(f"--figures: cannot write to {args.figures}: {problem}")
-    from ..registry import load_agent
+    from ..registry import ALIASES, kind_of, load_agent
 
+    for old in (n for n in names if n in ALIASES):  # the old names run under their new ones
+        print(
+            f"note: {old!r} is now called {ALIASES[old]!r}; the old name goes in the next release",
+            file=sys.stderr,
+        )
+    names = list(dict.fromkeys(ALIASES.get(n, n) for n in names))
+    kinds = {}
     for name in names:  # fail now, not in a worker after minutes of episodes
         try:
             load_agent(name)
+            kinds[name] = kind_of(name)
         except Exception as exc:  # noqa: BLE001 - any loader error becomes one line naming the agent
-            parser.error(f"--agents: cannot load {name!r}: {exc}")
+            parser.error(f"--agents: cannot load {name!r}: {' '.join(str(exc).split())}")
     seeds = list(range(args.seed, args.seed + args.episodes))
     ranges = sorted({seed_range(s) for s in seeds})
     if ranges != ["evaluation"]:
@@ -130,7 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "workers": workers,
         "wall_time_s": wall,
     }
-    summary = write_outputs(records, args.out, meta)
+    summary = write_outputs(records, args.out, meta, kinds)
     if not args.no_plots:
         make_plots(records, summary, args.out)
     if args.figures is not None:  # the README's copies: the figures and the per-track tables

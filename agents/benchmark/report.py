@@ -42,10 +42,11 @@ def write_results_csv(records: Sequence[EpisodeRecord], path: Path) -> None:
         writer.writerows(rows)
 
 
-def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
+def summarise(records: Sequence[EpisodeRecord], kinds: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Per track, per agent: :func:`crane_env.metrics.aggregate` of its episodes, plus the seeds and
-    the median T*; the order is the records' (track, then agent)."""
-    out: dict[str, Any] = {"tracks": {}}
+    the median T*; the order is the records' (track, then agent). ``kinds``: what each agent is
+    (:data:`agents.registry.KINDS`, e.g. ``residual``), kept under ``"kinds"`` for the leaderboard."""
+    out: dict[str, Any] = {"tracks": {}, "kinds": dict(kinds or {})}
     groups: dict[tuple[str, str], list[EpisodeRecord]] = {}
     for r in records:
         groups.setdefault((r.track, r.agent), []).append(r)
@@ -101,8 +102,9 @@ def format_leaderboard(summary: Mapping[str, Any]) -> str:
     agents: list[str] = []
     for t in tracks:
         agents += [a for a in summary["tracks"][t] if a not in agents]
-    head = "| agent | " + " | ".join(tracks) + " |"
-    rule = "|---|" + "---|" * len(tracks)
+    kinds = summary.get("kinds") or {}
+    head = "| agent | kind | " + " | ".join(tracks) + " |"
+    rule = "|---|---|" + "---|" * len(tracks)
     rows = [head, rule]
     for a in agents:
         cells = []
@@ -115,10 +117,13 @@ def format_leaderboard(summary: Mapping[str, Any]) -> str:
                 f"{s['successes']}/{s['episodes']} · {_f(s['median_settle_excess'], 1, ' s')} · "
                 f"{_f(s['median_final_error'], 3, ' m')} · {_f(s['median_residual_amplitude'], 3, ' m')}"
             )
-        rows.append(f"| {a} | " + " | ".join(cells) + " |")
+        rows.append(f"| {a} | {kinds.get(a, '–')} | " + " | ".join(cells) + " |")
     legend = (
         "Each cell: success (strict, docs/model.md §8) · median settle excess t_s − T* (successes) · "
-        "median final error · median residual oscillation (all episodes)."
+        "median final error · median residual oscillation (all episodes). Kind: open-loop (a fixed "
+        "command sequence), classical (closed-loop feedback), residual (a learned correction on a "
+        "classical controller), plain (a learned policy alone), distilled (a network imitating a "
+        "controller), baseline (no control)."
     )
     return "\n".join(rows) + "\n\n" + legend
 
@@ -136,12 +141,17 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
-def write_outputs(records: Sequence[EpisodeRecord], out: Path, meta: Mapping[str, Any]) -> dict[str, Any]:
+def write_outputs(
+    records: Sequence[EpisodeRecord],
+    out: Path,
+    meta: Mapping[str, Any],
+    kinds: Mapping[str, str] | None = None,
+) -> dict[str, Any]:
     """Write results.csv, summary.json (with ``meta``: the command, seeds, timing), summary.md and
-    leaderboard.md into ``out``; returns the summary."""
+    leaderboard.md into ``out``; returns the summary (``kinds`` as in :func:`summarise`)."""
     out.mkdir(parents=True, exist_ok=True)
     write_results_csv(records, out / "results.csv")
-    summary = summarise(records)
+    summary = summarise(records, kinds)
     (out / "summary.json").write_text(json.dumps(_jsonable({**meta, **summary}), indent=2) + "\n")
     (out / "summary.md").write_text(format_summary(summary) + "\n")
     (out / "leaderboard.md").write_text(format_leaderboard(summary) + "\n")

@@ -11,7 +11,7 @@ the strict metrics of every checkpoint scored (success rate and median settle ex
 selection episodes of all tracks), with the agents it was scored ``--against`` as lines. That is the
 curve of what the benchmark measures, for runs whose training reward is not the env's::
 
-    python -m agents.learning.learning_curve --selection agents/models/ppo/selection.json --out figures/x.png
+    python -m agents.learning.learning_curve --selection agents/models/ppo_residual/selection.json --out figures/x.png
 """
 
 from __future__ import annotations

@@ -31,9 +31,16 @@ __all__ = [
     "read_run_json",
     "resolve_model",
     "run_json_of",
+    "run_meta",
+    "zoo_params_of",
 ]
 
 ALGOS = ("ppo", "sac")
+
+#: The wrappers of an rl-zoo3 config that make a run a residual or a clock schedule (the names its
+#: ``vec_env_wrapper`` / ``env_wrapper`` keys hold, as in the shipped hyperparameter files).
+ZOO_RESIDUAL_WRAPPER = "agents.learning.residual.ResidualVecEnv"
+ZOO_SCHEDULE_WRAPPER = "agents.learning.clock_schedule.ClockScheduleEnv"
 
 #: The observation of CraneWind-v0 before the tracks (34 entries; 32 without the anemometer). Models
 #: trained on it are fed these entries, by name, from today's observation.
@@ -87,26 +94,103 @@ def resolve_model(path: str | Path) -> tuple[Path, str, Path | None]:
     A run folder written by ``train.py`` holds ``best_model.zip`` (chosen by evaluation; else
     ``final_model.zip``), ``vecnormalize.pkl`` beside it and ``run.json`` naming the algorithm; a
     checkpoint ``checkpoints/rl_model_<N>_steps.zip`` has ``rl_model_vecnormalize_<N>_steps.pkl``.
+
+    An rl-zoo3 log folder (``logs/<algo>/<env id>_<n>``) holds ``<env id>.zip``, the model at the end
+    of training, and ``<env id>/`` with ``config.yml``, ``args.yml`` and ``vecnormalize.pkl``, the
+    statistics at the end of training (what ``rl_zoo3.enjoy`` loads by default; its ``best_model.zip``
+    is taken only when asked for by path, with the same statistics, as ``enjoy --load-best`` does).
     """
     p = Path(path)
     if p.is_dir():
-        for name in ("best_model.zip", "final_model.zip"):
+        zoo = zoo_params_of(p)
+        candidates = [f"{zoo.name}.zip"] if zoo is not None else ["best_model.zip", "final_model.zip"]
+        for name in candidates:
             if (p / name).exists():
                 p = p / name
                 break
         else:
-            raise FileNotFoundError(f"no best_model.zip or final_model.zip in {p}")
+            raise FileNotFoundError(f"no {' or '.join(candidates)} in {p}")
     if not p.exists():
         raise FileNotFoundError(f"model not found: {p}")
     meta = run_json_of(p)
-    algo = read_run_json(meta).get("algo") if meta is not None else None
+    zoo = zoo_params_of(p.parent)
+    if meta is not None:
+        algo = read_run_json(meta).get("algo")
+        where = f"{meta} names algo {algo!r}"
+    elif zoo is not None:
+        algo = _zoo_yaml(zoo / "args.yml").get("algo")
+        where = f"{zoo / 'args.yml'} names algo {algo!r}"
+    else:
+        algo, where = None, "no run.json beside it, nor an rl-zoo3 config"
     if algo not in ALGOS:
-        where = f"{meta} names algo {algo!r}" if meta is not None else "no run.json beside it"
         raise ValueError(f"algo: cannot tell the algorithm of {p} ({where}; expected one of {ALGOS})")
+    if zoo is not None and meta is None:
+        stats = zoo / "vecnormalize.pkl"
+        return p, algo, stats if stats.exists() else None
     for stats in _stats_candidates(p):
         if stats.exists():
             return p, algo, stats
     return p, algo, None
+
+
+def zoo_params_of(folder: Path) -> Path | None:
+    """The parameter folder ``<env id>/`` of an rl-zoo3 log folder (the one subfolder holding
+    ``config.yml`` and ``args.yml``), or None if ``folder`` is not one."""
+    if not folder.is_dir():
+        return None
+    found = [d for d in folder.iterdir() if (d / "config.yml").is_file() and (d / "args.yml").is_file()]
+    return found[0] if len(found) == 1 else None
+
+
+def _zoo_yaml(path: Path) -> dict[str, Any]:
+    """An rl-zoo3 ``config.yml`` / ``args.yml`` as a dict; ValueError naming the file otherwise."""
+    import yaml  # the train extra's (rl-zoo3 runs need it anyway)
+
+    class ZooLoader(yaml.SafeLoader):
+        """YAML as rl-zoo3 writes it: its config.yml is an OrderedDict, dumped as a list of pairs."""
+
+    def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[str, Any]:
+        (pairs,) = loader.construct_sequence(node, deep=True)  # type: ignore[arg-type]
+        return {str(k): v for k, v in pairs}
+
+    ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    try:
+        data = yaml.load(path.read_text(), Loader=ZooLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
+        raise ValueError(f"{path}: not a readable rl-zoo3 YAML file: {type(err).__name__}: {err}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping, got {type(data).__name__}")
+    return data
+
+
+def _zoo_wrapper(hp: dict[str, Any], key: str, name: str) -> dict[str, Any] | None:
+    """The keyword arguments of wrapper ``name`` in rl-zoo3's ``key`` (one entry or a list), or None."""
+    value = hp.get(key)
+    for entry in value if isinstance(value, list) else [value]:
+        if isinstance(entry, dict) and name in entry:
+            return dict(entry[name] or {})
+        if entry == name:
+            return {}
+    return None
+
+
+def run_meta(model: Path) -> dict[str, Any]:
+    """What a trained model's run recorded, in ``run.json``'s keys: its ``run.json`` (``train.py``), or
+    for an rl-zoo3 run the same keys read from its ``config.yml`` and ``args.yml`` (``algo``,
+    ``hyperparams``, ``residual`` or ``schedule`` from the wrappers); {} for neither."""
+    meta_path = run_json_of(model)
+    if meta_path is not None:
+        return read_run_json(meta_path)
+    zoo = zoo_params_of(model.parent)
+    if zoo is None:
+        return {}
+    hp = _zoo_yaml(zoo / "config.yml")
+    args = _zoo_yaml(zoo / "args.yml")
+    meta: dict[str, Any] = {"algo": args.get("algo"), "hyperparams": {**hp, "env_id": zoo.name}}
+    meta["residual"] = _zoo_wrapper(hp, "vec_env_wrapper", ZOO_RESIDUAL_WRAPPER)
+    schedule = _zoo_wrapper(hp, "env_wrapper", ZOO_SCHEDULE_WRAPPER)
+    meta["schedule"] = {"period": 0, **schedule} if schedule is not None else None
+    return meta
 
 
 def _stats_candidates(model: Path) -> list[Path]:
@@ -176,8 +260,8 @@ class SB3Agent:
 
         model_path, algo, stats_path = resolve_model(path)
         stats_path = Path(stats) if stats is not None else stats_path  # e.g. a checkpoint's own statistics
-        meta_path = run_json_of(model_path)
-        meta = read_run_json(meta_path) if meta_path is not None else {}
+        meta_path = run_json_of(model_path) or zoo_params_of(model_path.parent)
+        meta = run_meta(model_path)
         held = _zip_algo(model_path)
         if held is not None and held != algo:
             raise ValueError(

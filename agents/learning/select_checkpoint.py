@@ -1,6 +1,6 @@
 """Pick a train.py run's best checkpoint by benchmark evaluation and ship it as an agent.
 
-    python -m agents.learning.select_checkpoint runs/ppo_residual --out agents/models/ppo --episodes 20
+    python -m agents.learning.select_checkpoint runs/ppo_residual --out agents/models/ppo_residual --episodes 20
 
 Every checkpoint (and the run's final model) is scored on the same episodes of every track (``--tracks``,
 default all four) with the strict metrics; the winner has the highest success rate over all of them,
@@ -19,7 +19,7 @@ written, an ``--against`` agent that does not load. A checkpoint that does not l
 zip) or whose name is not ``rl_model_<steps>_steps.zip`` is skipped with a note on stderr (and, if it
 does not load, under ``skipped`` in ``selection.json``); the others are still scored.
 
-``--against lqr_fast,ppo`` also scores those agents (:func:`agents.load_agent` names or folders) on the
+``--against lqr_fast,ppo_residual`` also scores those agents (:func:`agents.load_agent` names or folders) on the
 same episodes, for comparison only: they are printed and listed under ``against`` in
 ``selection.json``, and never shipped. That is how a new run is weighed against the shipped model
 and the classical controller, on selection seeds.
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="run folder of train.py")
     parser.add_argument(
-        "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo)"
+        "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo_residual)"
     )
     parser.add_argument("--episodes", type=int, default=20, help="episodes per track (default 20)")
     parser.add_argument("--seed", type=int, default=SELECTION_SEEDS.start, help="first seed, 1000-1999")

@@ -29,7 +29,7 @@ CraneWind-v0:
     net_arch: {pi: [128, 128], vf: [128, 128]}
     log_std_init: -1.0
 
-# The shipped `ppo` (agents/models/ppo): every track at once (episodes drawn from all four), the same
+# The shipped `ppo_residual` (agents/models/ppo_residual): every track at once (episodes drawn from all four), the same
 # per-step residual on lqr_fast as above, 64 environments, a smaller learning rate and exploration
 # noise (log-std -2): at 1e-4 and -1 the mixture's policy drifted slower than lqr_fast
 # (docs/studies/settle-time-residuals.md).

@@ -1,7 +1,7 @@
 # The shipped `ppo_plain` (agents/models/ppo_plain): plain PPO (no reference controller) for every track
 # at once (episodes drawn from all four tracks), reported beside the clock schedules, win or lose.
 # rl-zoo3's layout; a file of its own because rl-zoo3 holds one block per environment id and ppo.yml's
-# CraneWindMixture-v0 block is the shipped `ppo`:
+# CraneWindMixture-v0 block is the shipped `ppo_residual`:
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/learning/hyperparams/ppo_plain.yml
 #   python train.py --algo ppo --config ppo_plain.yml

@@ -24,7 +24,7 @@ CraneWind-v0:
     scenario: paper
     wind_speed: [0.0, 20.0]
 
-# The shipped `sac` (agents/models/sac): every track at once, the per-step residual of ppo.yml's blocks
+# The shipped `sac_residual` (agents/models/sac_residual): every track at once, the per-step residual of ppo.yml's blocks
 # (0.1 x the first four entries added to the compiled lqr_fast's joint commands, clock_rate = 1.1 + 0.3 a5),
 # trained on minus the settle time (agents/learning/settle_reward.py); one gradient step per 4 vector steps.
 CraneWindMixture-v0:
