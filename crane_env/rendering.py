@@ -529,7 +529,9 @@ class CraneRenderer:
         except ImportError as exc:  # pragma: no cover - depends on the installation
             from gymnasium.error import DependencyNotInstalled
 
-            raise DependencyNotInstalled('pygame is not installed, run `pip install "pygame>=2.1"`') from exc
+            raise DependencyNotInstalled(
+                'pygame is not installed, run `pip install "crane-wind[render]"` (pygame-ce)'
+            ) from exc
 
         self.width, self.height = int(width), int(height)
         self.render_mode = render_mode

@@ -250,7 +250,7 @@ ZOO_RUNS: dict[tuple[Path, str], tuple[int, dict[str, int], tuple[int, ...]]] = 
     ),  # the residual: 4 joints + the clock
     (HYPERPARAMS / "ppo.yml", "CraneWindMixture-v0"): (512, {"batch_size": 256}, (5,)),
     (EXPERIMENTS / "ppo_schedule.yml", "CraneWindMixture-v0"): (16, {}, (1,)),  # a schedule: the clock alone
-    (HYPERPARAMS / "sac.yml", "CraneWind-v0"): (64, {"buffer_size": 1000, "learning_starts": 32}, (4,)),
+    (HYPERPARAMS / "sac.yml", "CraneWind-v0"): (64, {"buffer_size": 1000, "learning_starts": 32}, (5,)),
     (HYPERPARAMS / "sac.yml", "CraneWindMixture-v0"): (
         64,
         {"buffer_size": 1000, "learning_starts": 32},

@@ -32,6 +32,7 @@ __all__ = [
     "resolve_model",
     "run_json_of",
     "run_meta",
+    "zoo_meta",
     "zoo_params_of",
 ]
 
@@ -124,7 +125,9 @@ def resolve_model(path: str | Path) -> tuple[Path, str, Path | None]:
         algo, where = None, "no run.json beside it, nor an rl-zoo3 config"
     if algo not in ALGOS:
         raise ValueError(f"algo: cannot tell the algorithm of {p} ({where}; expected one of {ALGOS})")
-    if zoo is not None and meta is None:
+    if zoo is not None and meta is None and not p.stem.startswith("rl_model_"):
+        # the final model's statistics (enjoy takes them for best_model.zip too); rl-zoo3 saves none
+        # for its checkpoints, whose own statistics are looked for below as train.py's are
         stats = zoo / "vecnormalize.pkl"
         return p, algo, stats if stats.exists() else None
     for stats in _stats_candidates(p):
@@ -176,21 +179,33 @@ def _zoo_wrapper(hp: dict[str, Any], key: str, name: str) -> dict[str, Any] | No
 
 def run_meta(model: Path) -> dict[str, Any]:
     """What a trained model's run recorded, in ``run.json``'s keys: its ``run.json`` (``train.py``), or
-    for an rl-zoo3 run the same keys read from its ``config.yml`` and ``args.yml`` (``algo``,
-    ``hyperparams``, ``residual`` or ``schedule`` from the wrappers); {} for neither."""
+    :func:`zoo_meta` of its rl-zoo3 log folder; {} for neither."""
     meta_path = run_json_of(model)
     if meta_path is not None:
         return read_run_json(meta_path)
-    zoo = zoo_params_of(model.parent)
+    return zoo_meta(model.parent) if zoo_params_of(model.parent) is not None else {}
+
+
+def zoo_meta(folder: Path) -> dict[str, Any]:
+    """An rl-zoo3 log folder's run in ``run.json``'s keys, read from its ``config.yml`` and ``args.yml``:
+    ``algo``, ``hyperparams`` (with ``env_id``), ``residual`` / ``schedule`` (the keyword arguments of
+    the wrappers its config names, None without) and ``final_timesteps`` (``-n``, else the config's
+    ``n_timesteps``). ValueError naming the file if it is not one."""
+    zoo = zoo_params_of(folder)
     if zoo is None:
-        return {}
+        raise ValueError(f"{folder}: not an rl-zoo3 log folder (no <env id>/config.yml and args.yml)")
     hp = _zoo_yaml(zoo / "config.yml")
     args = _zoo_yaml(zoo / "args.yml")
-    meta: dict[str, Any] = {"algo": args.get("algo"), "hyperparams": {**hp, "env_id": zoo.name}}
-    meta["residual"] = _zoo_wrapper(hp, "vec_env_wrapper", ZOO_RESIDUAL_WRAPPER)
     schedule = _zoo_wrapper(hp, "env_wrapper", ZOO_SCHEDULE_WRAPPER)
-    meta["schedule"] = {"period": 0, **schedule} if schedule is not None else None
-    return meta
+    steps = args.get("n_timesteps")
+    return {
+        "algo": args.get("algo"),
+        "source": "rl-zoo3",
+        "hyperparams": {**hp, "env_id": zoo.name},
+        "residual": _zoo_wrapper(hp, "vec_env_wrapper", ZOO_RESIDUAL_WRAPPER),
+        "schedule": {"period": 0, **schedule} if schedule is not None else None,
+        "final_timesteps": int(steps if isinstance(steps, int) and steps > 0 else hp.get("n_timesteps", 0)),
+    }
 
 
 def _stats_candidates(model: Path) -> list[Path]:

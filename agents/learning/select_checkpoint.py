@@ -2,6 +2,12 @@
 
     python -m agents.learning.select_checkpoint runs/ppo_residual --out agents/models/ppo_residual --episodes 20
 
+An rl-zoo3 log folder (``logs/ppo/CraneWind-v0_1``) is read as a run: its checkpoints
+``rl_model_<steps>_steps.zip`` (with their ``rl_model_vecnormalize_<steps>_steps.pkl`` when rl-zoo3
+saved them) and its final ``<env id>.zip`` with ``<env id>/vecnormalize.pkl``, its ``config.yml`` and
+``args.yml`` standing for ``run.json`` (written into ``--out`` as one). Its ``best_model.zip`` is not
+a candidate: rl-zoo3 keeps no statistics of its own for it.
+
 Every checkpoint (and the run's final model) is scored on the same episodes of every track (``--tracks``,
 default all four) with the strict metrics; the winner has the highest success rate over all of them,
 then the lowest settle excess t_s − T* as the mean over tracks of each track's median (the targets
@@ -44,7 +50,7 @@ from ..base import Agent
 from ..benchmark import EpisodeRecord, resolve_tracks
 from ..benchmark import run as run_benchmark
 from ..benchmark.cli import _writable
-from .sb3_agent import SB3Agent, read_run_json
+from .sb3_agent import SB3Agent, read_run_json, zoo_meta, zoo_params_of
 from .training import atomic_save
 
 __all__ = ["candidates", "main", "run_meta", "score"]
@@ -58,6 +64,8 @@ def run_meta(run: Path) -> dict[str, Any]:
     """The ``run.json`` of a train.py run folder; ValueError naming it if it is missing, unreadable or
     not a JSON object."""
     path = run / "run.json"
+    if not path.is_file() and zoo_params_of(run) is not None:  # an rl-zoo3 log folder
+        return zoo_meta(run)
     if not path.is_file():
         raise ValueError(f"{path}: missing ({run} is not a train.py run folder, or its run.json was removed)")
     return read_run_json(path)
@@ -69,7 +77,10 @@ def candidates(run: Path) -> list[tuple[int, Path, Path | None]]:
     is skipped with a note on stderr. ValueError (see :func:`run_meta`) if there is a final model but
     no readable ``run.json``."""
     out = []
-    for model in sorted((run / "checkpoints").glob("rl_model_*_steps.zip")):
+    # rl-zoo3 keeps its checkpoints beside the final <env id>.zip, whose statistics are in <env id>/
+    zoo = zoo_params_of(run)
+    folder = run if zoo is not None else run / "checkpoints"
+    for model in sorted(folder.glob("rl_model_*_steps.zip")):
         match = _CHECKPOINT.fullmatch(model.name)
         if match is None:
             print(
@@ -78,15 +89,15 @@ def candidates(run: Path) -> list[tuple[int, Path, Path | None]]:
             )
             continue
         steps = int(match.group(1))
-        stats = run / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl"
+        stats = folder / f"rl_model_vecnormalize_{steps}_steps.pkl"
         out.append((steps, model, stats if stats.exists() else None))
-    final = run / "final_model.zip"
+    final = run / (f"{zoo.name}.zip" if zoo is not None else "final_model.zip")
     if final.exists():
         meta = run_meta(run)
         steps = meta.get("final_timesteps", 0)
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
             raise ValueError(f"{run / 'run.json'}: final_timesteps: expected an integer >= 0, got {steps!r}")
-        stats = run / "vecnormalize.pkl"
+        stats = (zoo or run) / "vecnormalize.pkl"
         out.append((steps, final, stats if stats.exists() else None))
     return sorted(out)
 
@@ -139,7 +150,7 @@ def _copy(src: Path, dst: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("run", type=Path, help="run folder of train.py")
+    parser.add_argument("run", type=Path, help="run folder of train.py, or an rl-zoo3 log folder")
     parser.add_argument(
         "--out", type=Path, required=True, help="where to ship the winner (e.g. agents/models/ppo_residual)"
     )
@@ -237,7 +248,11 @@ def main(argv: list[str] | None = None) -> int:
     elif (args.out / "best_model_vecnormalize.pkl").exists():  # an older selection's: not this model's
         (args.out / "best_model_vecnormalize.pkl").unlink()
     _copy(Path(best["model"]), args.out / "best_model.zip")
-    _copy(args.run / "run.json", args.out / "run.json")
+    if (args.run / "run.json").is_file():
+        _copy(args.run / "run.json", args.out / "run.json")
+    else:  # an rl-zoo3 run: its config as run.json, so the shipped folder loads as a train.py run
+        meta = json.dumps(run_meta(args.run), indent=2, default=str)
+        atomic_save(args.out / "run.json", lambda tmp: Path(tmp).write_text(meta))
     selection = json.dumps(
         {
             "episodes": args.episodes,
