@@ -16,6 +16,7 @@ import agents
 from agents.benchmark import Evaluation, evaluate
 from agents.benchmark.cli import main
 from agents.registry import KINDS, REGISTRY, kind_of, load_class
+from crane_env.envs.contract import OBSERVATION
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "own-agent.md"
@@ -73,7 +74,7 @@ def test_a_file_path_class_runs_in_worker_processes(p_agent: Path, tmp_path: Pat
     assert summary["kinds"] == {spec: "custom"} and summary["tracks"]["paper"][spec]["episodes"] == 2
     # the same actions as the object built here
     agent = load_class(spec)
-    obs = np.zeros(agents.base.OBSERVATION.size, np.float32)
+    obs = np.zeros(OBSERVATION.size, np.float32)
     assert agent.act(obs, {}).shape == (4,)
 
 

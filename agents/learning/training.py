@@ -11,8 +11,9 @@ env id is the environment) -> environments (a track's native vector env through 
 VecNormalize) -> model (new, or the last checkpoint with --resume) -> callbacks (checkpoints,
 evaluation on the paper scenario keeping the best model, TensorBoard) -> learn (Ctrl-C saves a
 checkpoint) -> save. Without arguments it runs a short PPO training (``ppo.yml``'s ``CraneWind-v0``
-block: 300 000 steps on the paper track, a few minutes on 2 cores) and prints the benchmark table
-against the paper's replay.
+block: 300 000 steps on the paper track, a few minutes on 2 cores) and prints its report
+(:func:`agents.learning.run_report.run_report`: the run against ``lqr_fast`` and ``zero`` on selection
+seeds, then the next commands).
 
 The hyperparameter files ship inside the package (``agents/learning/hyperparams/``, :data:`HYPERPARAMS`), so
 this works from any directory and from an installed wheel: ``--config`` takes a path, or the name of a
@@ -66,6 +67,8 @@ from typing import Any
 import yaml
 
 from crane_env.envs.tracks import SELECTION_SEEDS, TRACKS, training_seed
+
+from .run_report import run_report
 
 #: The shipped hyperparameter files (rl-zoo3 layout), found through the package, not the repository.
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -1165,8 +1168,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     default_run = argv is None and len(sys.argv) == 1
     parser = build_parser()
     args = parse_args(argv)
-    if default_run:  # the README's main job: a short PPO run on the paper track, then the benchmark table
-        args.timesteps, args.benchmark_episodes = 300_000, 5
+    if default_run:  # the README's main job: a short PPO run on the paper track, then its report
+        args.timesteps = 300_000
         args.config, args.out = Path("ppo.yml"), Path("runs") / "ppo_quick"
     cfg = configure(args, parser)
 
@@ -1198,6 +1201,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     save_run(cfg, model, train_env, meta, wall + earlier[0], earlier[1])
     if args.benchmark_episodes:
         benchmark_run(cfg.out, args.benchmark_episodes)
+    if default_run:  # what it trained, on selection seeds, against lqr_fast and zero; the next commands
+        print(run_report(cfg.out))
     return 0
 
 
