@@ -93,8 +93,7 @@ class LQRWeights:
 
 DEFAULT_WEIGHTS = LQRWeights()
 #: Stiffer on C's position and freer in the tip's acceleration: the gusts of a strong wind push the
-#: load about more than a calm-air design rejects (chosen on selection seeds; README, Classical control;
-#: c 0.08 m, u 0.4 m/s² until 2026-12-17, sixth session).
+#: load about more than a calm-air design rejects (chosen on selection seeds: docs/studies/strong-wind-weights.md).
 STORM_WEIGHTS = LQRWeights(c=0.05, u=0.6)
 
 

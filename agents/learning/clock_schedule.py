@@ -5,7 +5,7 @@ control; the policy only sets its clock, ``clock_rate = base + clock · a`` with
 ``base`` the reference's own rate (``lqr_fast``: 1.1). It decides once per episode from the first
 observation (``period`` 0), or every ``period`` control steps, and the rate holds in between.
 
-Why this design (issue #12): the per-step clocked residual (:mod:`agents.learning.residual`) learned nothing
+Why this design: the per-step clocked residual (:mod:`agents.learning.residual`) learned nothing
 the constant ``lqr_fast`` does not do, and the env's reward does not rank the rates as the strict
 metrics do (``experiments/lqr_variants.py`` prints both: the mean return keeps rising with the rate
 where the median settle excess does not). A first trial rewarded by the time C spent outside the

@@ -3,7 +3,7 @@ annealed linearly over the run instead of learned.
 
 With ``ent_coef`` 0, PPO hardly lowers its log-std from the initial −1 (σ ≈ 0.37 of the action
 range), and at that noise even the LQR holds the load within 0.10 m of the target for only a few
-per cent of the time (issue 23). Setting it on a schedule, e.g. from −1 down to −3 (σ ≈ 0.05), lets
+per cent of the time. Setting it on a schedule, e.g. from −1 down to −3 (σ ≈ 0.05), lets
 the policy explore early and hold the load late. Training only: a deterministic policy (the
 benchmark's) never reads it.
 

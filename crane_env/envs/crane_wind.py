@@ -247,7 +247,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
       draws three stream seeds instead of two, so a seeded env's later episodes differ from before.
       ``info["time_bound"]``; ``scenario="random"`` is now ``"pick_and_place"`` with T* ≤ 45 s; an
       invalid initial state ends on the first step instead of raising; stepping after the end warns.
-    * v0, generalists (issue #12): a new id, ``CraneWindMixture-v0`` (a track drawn per episode, with
+    * v0, generalists: a new id, ``CraneWindMixture-v0`` (a track drawn per episode, with
       ``info["track"]``); the tracks themselves, the spaces and the reward are unchanged, so every
       trained model still applies. The reward and the observation were kept: the previous action the
       action-change term compares with is observed since the tracks version, and the generalists'

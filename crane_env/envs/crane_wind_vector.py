@@ -200,7 +200,7 @@ class CraneWindVectorEnv(VectorEnv):
     ) -> None:
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
-        #: numba threads a step uses (1: serial; None: measured, serial or all of numba's).
+        #: The numba threads a step uses (None measures and picks serial or all of numba's; 1 is serial).
         self.num_threads = check_num_threads(num_threads)
         mode = AutoresetMode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):

@@ -19,7 +19,7 @@ holds the true state. The noise comes from the episode's own random stream (seed
 at reset like the wind's), so the same seed gives the same readings.
 
 What the track costs a controller, measured with the shipped LQR on selection seeds
-(``experiments/lqr_sensors.py``, README "Classical control"): about half of the gap to the true state
+(``experiments/lqr_sensors.py``; docs/controllers.md): about half of the gap to the true state
 is the box's heading, which no entry reads and which sets its wind area (a box with its narrow face
 to the wind doubles its area within 15° of yaw, and light boxes turn in strong wind); the other half
 is the sensors' errors and delays together, the anemometer's 1 s mean the largest

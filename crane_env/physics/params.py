@@ -140,8 +140,10 @@ class CraneParams:
         boom_foot_offset: R0, boom foot behind the slewing axis (m), >= 0.
         boom_foot_height: H0, boom foot height above ground (m), >= 0.
         start_pose: (φ, r, θ, ρ) at t = 0; θ is measured from the vertical.
-        slew_limits, telescope_limits, luff_limits, winch_limits: (low, high) bounds; the slew is
-            unlimited by default (±inf).
+        slew_limits: (low, high) bounds of φ (rad); unlimited by default (±inf).
+        telescope_limits: (low, high) bounds of r (m).
+        luff_limits: (low, high) bounds of θ (rad).
+        winch_limits: (low, high) bounds of ρ (m).
         max_speeds: top speeds (rad/s, m/s, rad/s, m/s), > 0.
         ramp_time: time to reach top speed from rest at the acceleration limit (s), > 0.
         control_period: duration of one velocity command (s), > 0.
