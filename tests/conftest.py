@@ -25,7 +25,7 @@ import pytest
 #: module-scoped fixtures that are expensive (a training run, the paper's 20 simulations, a wheel, a
 #: benchmark): the tests that request one (directly or through another fixture) form a group, run
 #: together on one worker, so that the fixture is built once, not once per worker
-SHARED_FIXTURES = ("ppo_run", "sac_run", "reproduction", "records", "wheel")
+SHARED_FIXTURES = ("ppo_run", "sac_run", "reproduction", "records", "wheel", "zoo_run")
 
 #: the slowest tests, longest first (seconds in a 2-worker run on a shared machine at load 6-9, so
 #: several times their time on idle cores); each a prefix of a node id's file::name, so that all
