@@ -123,3 +123,13 @@ def test_every_registry_entry_says_what_it_is() -> None:
     # a shipped run's kind comes from its run.json, by path as by name
     assert kind_of(agents.MODELS_DIR / "sac_residual") == "residual"
     assert kind_of(agents.MODELS_DIR / "ppo_plain") == "plain"
+
+
+def test_the_old_name_runs_under_the_new_one_with_a_note(tmp_path: Path) -> None:
+    out = tmp_path / "bench"
+    argv = ["--agents", "ppo,ppo_residual", "--tracks", "paper", "--episodes", "1", "--seed", "1000"]
+    res = run_main(main, [*argv, "--out", str(out), "--workers", "1", "--no-plots", "--no-progress"])
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "note: 'ppo' is now called 'ppo_residual'" in res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["agents"] == ["ppo_residual"] and summary["kinds"] == {"ppo_residual": "residual"}
