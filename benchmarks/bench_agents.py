@@ -1,7 +1,7 @@
 """What a controller costs per control step, as a ratio to the environment's own step (measured in
 the same run, so a busy machine scales both).
 
-    python benchmarks/bench_agents.py [--agents lqr,ppo,direct_zv] [--steps 300] [--seed 1000]
+    python benchmarks/bench_agents.py [--agents lqr,ppo_residual,direct_zv] [--steps 300] [--seed 1000]
     python benchmarks/bench_agents.py --agents lqr,lqr_fast --batched 256 [--vec-steps 1000]
 
 For each agent and track: one episode of ``--steps`` steps (selection seeds), the mean wall time of
@@ -31,7 +31,7 @@ from crane_env.envs.tracks import TRACKS
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--agents", default="lqr,ppo,sac,ppo_plain,direct_zv", help="comma-separated names")
+    parser.add_argument("--agents", default="lqr,ppo_residual,sac_residual,ppo_plain,direct_zv", help="comma-separated names")
     parser.add_argument("--steps", type=int, default=300, help="steps per episode (default 300)")
     parser.add_argument("--seed", type=int, default=1000, help="reset seed (default 1000, a selection seed)")
     parser.add_argument("--batched", type=int, default=0, help="N of the batched LQR kernel (0: not run)")

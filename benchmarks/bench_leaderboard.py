@@ -2,7 +2,7 @@
 (:mod:`agents.benchmark.batched`, the default) against one episode at a time (the baseline), both
 measured in this run, in one process, so that a busy machine scales both.
 
-    python benchmarks/bench_leaderboard.py [--agents replay,zv,lqr,ppo,ppo_plain] [--episodes 50]
+    python benchmarks/bench_leaderboard.py [--agents replay,zv,lqr,ppo_residual,ppo_plain] [--episodes 50]
         [--baseline-episodes 3] [--seed 1000]
 
 For each agent and track: the CPU seconds per episode batched (``--episodes`` seeds as one batch, as
@@ -22,7 +22,7 @@ import crane_env  # noqa: F401  (registers the tracks)
 from agents.benchmark.runner import _run_chunk
 from crane_env.envs.tracks import TRACKS
 
-README_AGENTS = "replay,zv,zvd,direct_zv,direct_zvd,lqr,lqr_fast,ppo,sac,ppo_plain"
+README_AGENTS = "zero,replay,zv,zvd,direct_zv,direct_zvd,lqr,lqr_fast,ppo_residual,sac_residual,ppo_plain"
 
 
 def _cpu(agent: str, track: object, seeds: list[int], batched: bool) -> float:
