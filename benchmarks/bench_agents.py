@@ -31,7 +31,9 @@ from crane_env.envs.tracks import TRACKS
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--agents", default="lqr,ppo_residual,sac_residual,ppo_plain,direct_zv", help="comma-separated names")
+    parser.add_argument(
+        "--agents", default="lqr,ppo_residual,sac_residual,ppo_plain,direct_zv", help="comma-separated names"
+    )
     parser.add_argument("--steps", type=int, default=300, help="steps per episode (default 300)")
     parser.add_argument("--seed", type=int, default=1000, help="reset seed (default 1000, a selection seed)")
     parser.add_argument("--batched", type=int, default=0, help="N of the batched LQR kernel (0: not run)")
