@@ -23,9 +23,9 @@ __all__ = ["AGENT_NAMES", "FAST_CLOCK", "MODELS_DIR", "TRAINED_NAMES", "load_age
 #: Where the shipped trained controllers live (one run folder per algorithm).
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 #: Names :func:`load_agent` knows besides paths.
-AGENT_NAMES = (*CLASSICAL_NAMES, "ppo", "sac", "ppo_plain")
+AGENT_NAMES = (*CLASSICAL_NAMES, "ppo", "sac", "ppo_plain", "mlp_distilled")
 #: The shipped trained controllers (a folder each in :data:`MODELS_DIR`).
-TRAINED_NAMES = ("ppo", "sac", "ppo_plain")
+TRAINED_NAMES = ("ppo", "sac", "ppo_plain", "mlp_distilled")
 
 
 def load_agent(name_or_path: str | Path) -> Agent:
@@ -47,7 +47,8 @@ def load_agent(name_or_path: str | Path) -> Agent:
       step corrects the LQR's joint commands (0.1 × its first four entries) and sets the LQR's clock
       (``1.1 + 0.3·a₅``), trained on minus the settle time (:mod:`agents.learning.residual`,
       :mod:`agents.learning.settle_reward`); ``"ppo_plain"``: a policy alone, with no reference
-      controller, shipped for comparison;
+      controller, shipped for comparison; ``"mlp_distilled"``: that policy class trained by imitation of
+      ``lqr_fast`` (:mod:`agents.learning.distill`), the plain pipeline's reference;
     * a path: a run folder of ``train.py`` or a model zip in it (a residual or scheduled run comes back
       as reference + policy, :func:`with_reference`).
 

@@ -87,7 +87,7 @@ SHIPPED_CONFIGS = {
     "ppo_plain": ("ppo_plain.yml", "CraneWindMixture-v0"),
 }
 #: what each shipped model is: a per-step residual on lqr_fast, a clock schedule of it, or plain
-SHIPPED_KINDS = {"ppo": "residual", "sac": "residual", "ppo_plain": "plain"}
+SHIPPED_KINDS = {"ppo": "residual", "sac": "residual", "ppo_plain": "plain", "mlp_distilled": "distilled"}
 
 
 @pytest.mark.parametrize("name", agents.TRAINED_NAMES)
@@ -103,6 +103,12 @@ def test_shipped_models_load_and_act(name: str) -> None:
 
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
     kind = SHIPPED_KINDS[name]
+    if kind == "distilled":  # imitation of lqr_fast (agents.learning.distill): no train.py config
+        assert not meta.get("schedule") and not meta.get("residual")
+        assert not isinstance(agent, (ScheduledAgent, ResidualAgent))
+        assert meta["distillation"]["expert"] == "lqr_fast"
+        assert min(meta["distillation"]["data_seeds"]) >= 1_000_000  # training seeds
+        return
     if kind == "plain":
         assert not meta.get("schedule") and not meta.get("residual")
         assert not isinstance(agent, (ScheduledAgent, ResidualAgent))
