@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from inprocess import run_main
+from inprocess import run_main, script_main
 
 import agents
 from agents.benchmark.batched import BatchedCopies, batch_agent, run_batched
@@ -16,6 +17,8 @@ from agents.classical.lqr import LQR_PRESETS
 from agents.classical.lqr_kernel import BatchedLQR
 from agents.learning import distill
 from agents.learning.sb3_agent import SB3Agent
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
 
 class _Still:
@@ -93,3 +96,24 @@ def test_the_shipped_model_drives_the_load_home_where_zero_commands_do_not() -> 
     for mine, zero in zip(learned, still, strict=True):
         assert mine.metrics.failure is None
         assert mine.metrics.final_error < 0.10 < zero.metrics.final_error
+
+
+def test_the_memory_study_feeds_the_network_what_it_was_fitted_on() -> None:
+    """experiments/distill_memory.py: the stacked training inputs are the ones its policy builds step by
+    step (newest first, the episode's first observation repeated before it, the start's joints kept)."""
+    study = sys.modules[script_main(EXPERIMENTS / "distill_memory.py").__module__]
+    rng = np.random.default_rng(0)
+    obs = rng.standard_normal((6, 2, 5)).astype(np.float32)
+    starts = np.zeros((6, 2), dtype=bool)
+    starts[0], starts[3, 1] = True, True  # the second sub-environment begins an episode at step 3
+    x = study.stacked(obs, starts, 3, start=True)
+    assert x.shape == (6, 2, 3 * 5 + 4)
+    np.testing.assert_array_equal(x[1, 0, :15], np.concatenate([obs[1, 0], obs[0, 0], obs[0, 0]]))
+    np.testing.assert_array_equal(x[4, 1, :15], np.concatenate([obs[4, 1], obs[3, 1], obs[3, 1]]))
+    np.testing.assert_array_equal(x[5, 1, 15:], obs[3, 1, :4])  # the joints of its episode's first
+    np.testing.assert_array_equal(x[5, 0, 15:], obs[0, 0, :4])
+
+
+def test_the_memory_study_refuses_evaluation_seeds() -> None:
+    done = run_main(script_main(EXPERIMENTS / "distill_memory.py"), ["--seed", "0"])
+    assert done.returncode == 2 and "selection seeds" in done.stderr
