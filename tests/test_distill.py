@@ -61,7 +61,7 @@ def test_the_distillation_runs_end_to_end_and_gives_a_loadable_agent(tmp_path: P
     assert meta["algo"] == "ppo" and meta["residual"] is None
     assert meta["distillation"]["samples"] == 100 and meta["distillation"]["expert"] == "lqr_fast"
     assert meta["distillation"]["data_seeds"] == [1_000_000, 1_000_003]
-    assert meta["command"].startswith("python -m agents.learning.distill")
+    assert meta["command"].startswith("-m agents.learning.distill") and meta["final_timesteps"] == 100
     agent = agents.load_agent(out)  # through the SB3 agent path, as ppo_plain
     assert isinstance(agent, SB3Agent) and agent.compiled is not None  # the benchmark's compiled policy
     assert agent.model.policy.mlp_extractor.policy_net[0].out_features == 256

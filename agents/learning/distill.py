@@ -315,6 +315,7 @@ def save(
             "mse_per_epoch": [float(f"{v:.4g}") for v in fit["mse_per_epoch"]],
         },
         "command": command,
+        "final_timesteps": demos.samples,  # the env-steps of the demonstrations (no RL steps)
         "wall_time_s": round(demos.wall_time_s + fit["wall_time_s"], 1),
     }
     (out / "run.json").write_text(json.dumps(meta, indent=2) + "\n")
@@ -363,9 +364,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
     if args.out.exists() and not args.out.is_dir():
         parser.exit(2, f"{parser.prog}: error: --out: {args.out} exists and is not a folder\n")
-    command = shlex.join(
-        ["python", "-m", "agents.learning.distill", *(sys.argv[1:] if argv is None else argv)]
-    )
+    # as train.py's runs record theirs: the command after the interpreter
+    command = shlex.join(["-m", "agents.learning.distill", *(sys.argv[1:] if argv is None else argv)])
     demos = collect(config)
     print(f"collected {demos.samples} samples, {demos.episodes} episodes ended, in {demos.wall_time_s:.1f} s")
     model, venv, fit = train(config, demos)
