@@ -121,6 +121,9 @@ REGISTRY: dict[str, AgentEntry] = {
         AgentEntry(
             "ppo_plain", "plain", "plain PPO, no reference controller, every track", model="ppo_plain"
         ),
+        AgentEntry(
+            "mlp_distilled", "distilled", "ppo_plain's network imitating lqr_fast", model="mlp_distilled"
+        ),
     )
 }
 #: Old names kept for one release: each loads its new name with a DeprecationWarning.
@@ -170,6 +173,8 @@ def load_agent(name_or_path: str | Path) -> Agent:
       (:mod:`agents.learning.residual`, :mod:`agents.learning.settle_reward`). ``"ppo"`` and
       ``"sac"`` are their old names, kept for one release (a DeprecationWarning);
     * ``"ppo_plain"``: a PPO policy alone, with no reference controller, shipped for comparison;
+      ``"mlp_distilled"``: that policy class trained by imitation of ``lqr_fast``
+      (:mod:`agents.learning.distill`), the plain pipeline's reference;
     * a path: a run folder of ``train.py``, a model zip in it, or an rl-zoo3 log folder such as
       ``logs/ppo/CraneWind-v0_1`` (a residual or scheduled run comes back as reference + policy,
       :func:`with_reference`);
