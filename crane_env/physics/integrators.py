@@ -104,6 +104,40 @@ def plan_joint_trajectory(
 
 
 @njit(cache=True, error_model="numpy")
+def _end_of_step(
+    y: np.ndarray,
+    finite: bool,
+    lam_min: float,
+    t_end: float,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    qdd: np.ndarray,
+) -> int:
+    """The checks after a sub-step of either scheme that ends at ``t_end`` (s into the period):
+    ``FAIL_NONFINITE`` if the new state (``finite`` False) or a stage's tension ``lam_min`` (N) is not
+    finite; else the quaternion of ``y`` renormalised in place, and ``FAIL_SWAY_LIMIT`` if the rope
+    is past its sway limit at the rope length of ``t_end``; else ``FAIL_NONE``."""
+    if not finite or not math.isfinite(lam_min):
+        return FAIL_NONFINITE
+    norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
+    for i in range(4, 8):
+        y[i] /= norm
+    rho, _ = joint_at(t_end, q0[3], qd0[3], qdd[3])
+    if sway_margin(y, rho) < 0.0:
+        return FAIL_SWAY_LIMIT
+    return FAIL_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _tension_check(lam_min: float) -> int:
+    """The failure code of the least tension ``lam_min`` (N) over a sub-step's stages:
+    ``FAIL_NONFINITE``, ``FAIL_SLACK`` (a slack rope) or ``FAIL_NONE``."""
+    if not math.isfinite(lam_min):
+        return FAIL_NONFINITE
+    return FAIL_SLACK if lam_min < 0.0 else FAIL_NONE
+
+
+@njit(cache=True, error_model="numpy")
 def rk4_period(
     y: np.ndarray,
     q0: np.ndarray,
@@ -156,22 +190,13 @@ def rk4_period(
         for i in range(n):
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             finite = finite and math.isfinite(y[i])
-        if not finite or not math.isfinite(lam_min):
+        code = _end_of_step(y, finite, lam_min, tau + h, q0, qd0, qdd)
+        if code == FAIL_NONE:
+            code = _tension_check(lam_min)
+        if code != FAIL_NONE:
             if t_reached is not None:
                 t_reached[0] = tau + h
-            return FAIL_NONFINITE
-        norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
-        for i in range(4, 8):
-            y[i] /= norm
-        rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
-        if sway_margin(y, rho) < 0.0:
-            if t_reached is not None:
-                t_reached[0] = tau + h
-            return FAIL_SWAY_LIMIT
-        if lam_min < 0.0:
-            if t_reached is not None:
-                t_reached[0] = tau + h
-            return FAIL_SLACK
+            return code
     if t_reached is not None:
         t_reached[0] = dt
     return FAIL_NONE
@@ -427,28 +452,16 @@ def dp5_period(
         for i in range(n):
             y[i] += h * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
             finite = finite and math.isfinite(y[i])
-        if not finite or not math.isfinite(lam_min):
+        code = _end_of_step(y, finite, lam_min, tau + h, q0, qd0, qdd)
+        if code == FAIL_NONE:
+            rhs_inline(
+                tau + h, y, q0, qd0, qdd, wind, model, k7, aux
+            )  # at the new state: FSAL and the caller's
+            code = _tension_check(min(lam_min, aux[AUX_TENSION]))
+        if code != FAIL_NONE:
             if t_reached is not None:
                 t_reached[0] = tau + h
-            return FAIL_NONFINITE
-        norm = math.sqrt(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7])
-        for i in range(4, 8):
-            y[i] /= norm
-        rho, _ = joint_at(tau + h, q0[3], qd0[3], qdd[3])
-        if sway_margin(y, rho) < 0.0:
-            if t_reached is not None:
-                t_reached[0] = tau + h
-            return FAIL_SWAY_LIMIT
-        rhs_inline(tau + h, y, q0, qd0, qdd, wind, model, k7, aux)  # at the new state: FSAL and the caller's
-        lam_min = min(lam_min, aux[AUX_TENSION])
-        if not math.isfinite(lam_min):
-            if t_reached is not None:
-                t_reached[0] = tau + h
-            return FAIL_NONFINITE
-        if lam_min < 0.0:
-            if t_reached is not None:
-                t_reached[0] = tau + h
-            return FAIL_SLACK
+            return code
     if t_reached is not None:
         t_reached[0] = dt
     return FAIL_NONE
