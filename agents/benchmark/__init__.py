@@ -1,6 +1,7 @@
 """The benchmark (docs/model.md §8 strict metrics, §9 tracks), split by concern:
 
-* :mod:`.tracks`: the four tracks and the seed protocol (evaluation 0–999, selection 1000–1999);
+* the four tracks and the seed protocol (evaluation 0–999, selection 1000–1999):
+  :mod:`crane_env.envs.tracks`; :mod:`.tracks` picks a run's tracks by name;
 * metrics: :mod:`crane_env.metrics` (a property of the task, so it lives with the env);
 * :mod:`.runner`: every agent on the same episodes of every track, on all cores (one episode:
   :mod:`agents.rollout`, re-exported);
@@ -13,11 +14,12 @@
 
 from __future__ import annotations
 
+from crane_env.envs.tracks import EVALUATION_SEEDS, SELECTION_SEEDS, TRACKS
 from crane_env.metrics import EpisodeMetrics, aggregate, episode_metrics
 
 from .report import format_leaderboard, format_summary, summarise, write_outputs
 from .runner import EpisodeRecord, run, run_episode
-from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, TRACKS, resolve_tracks
+from .tracks import resolve_tracks
 
 __all__ = [
     "EVALUATION_SEEDS",

@@ -23,7 +23,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TypeVar
 
-from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
+from crane_env.envs.tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, seed_range
+
+from .tracks import resolve_tracks
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
 

@@ -16,12 +16,13 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+from crane_env.envs.tracks import Track
+
 from ..base import Agent
 from ..classical.lqr import LQR_PRESETS, LQRConfig
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
 from ..rollout import EpisodeRecord, EpisodeSamples, run_episode
 from .batched import batch_agent, run_batched
-from .tracks import Track
 
 __all__ = [
     "BATCHED_LQR",

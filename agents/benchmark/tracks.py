@@ -1,29 +1,13 @@
-"""Tracks and the seed protocol of the benchmark (docs/model.md §9), from :mod:`crane_env.envs.tracks`."""
+"""Which tracks a benchmark run covers: :func:`resolve_tracks`. The tracks and the seed protocol
+themselves (docs/model.md §9) are :mod:`crane_env.envs.tracks`."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
-from crane_env.envs.tracks import (
-    EVALUATION_SEEDS,
-    SELECTION_SEEDS,
-    TRACKS,
-    TRAINING_SEED_BASE,
-    Track,
-    seed_range,
-    track,
-)
+from crane_env.envs.tracks import TRACKS, Track, track
 
-__all__ = [
-    "EVALUATION_SEEDS",
-    "SELECTION_SEEDS",
-    "TRACKS",
-    "TRAINING_SEED_BASE",
-    "Track",
-    "resolve_tracks",
-    "seed_range",
-    "track",
-]
+__all__ = ["resolve_tracks"]
 
 
 def resolve_tracks(spec: str | Iterable[str] | None) -> list[Track]:
