@@ -235,36 +235,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    * v0: initial version. Later changes that keep the spaces, the dynamics and the reward of
-      ordinary steps (so trained models still apply), listed for reproducibility:
-      ``observation_names``; a non-finite state now costs the failure charge instead of 0; the episode
-      length given to ``gymnasium.make`` now also sets ``time_left`` and the failure charge; failure
-      code 3 is named ``"sway_limit"`` (was ``"sway"``); gusts scale with the turbulence and vanish
-      in calm air; a ``wind=`` template that sets a field another option owns is refused.
-    * v0, tracks (breaks trained models' input, not the dynamics): the observation grows from 34 to 44
-      entries (the load's nominal parameters and the previous action, before ``time_left``); models
-      trained on the 34 are fed their entries by name (:class:`agents.learning.sb3_agent.SB3Agent`). A reset
-      draws three stream seeds instead of two, so a seeded env's later episodes differ from before.
-      ``info["time_bound"]``; ``scenario="random"`` is now ``"pick_and_place"`` with T* ≤ 45 s; an
-      invalid initial state ends on the first step instead of raising; stepping after the end warns.
-    * v0, generalists (issue #12): a new id, ``CraneWindMixture-v0`` (a track drawn per episode, with
-      ``info["track"]``); the tracks themselves, the spaces and the reward are unchanged, so every
-      trained model still applies. The reward and the observation were kept: the previous action the
-      action-change term compares with is observed since the tracks version, and the generalists'
-      reference (the LQR) has integral action on C's position against a steady error.
-    * v0, strict arithmetic (2026-12-17): the physics core is compiled without fast-math. Trajectories
-      change at rounding level (at most 2e-14 m in C on the noisy episodes checked), and the same seed
-      now gives the same bits from a fresh compile, from numba's cache and on CPUs without FMA; the
-      spaces, the dynamics and the reward are unchanged, so trained models still apply.
-    * v0, vector envs (2026-12-21): the single env is unchanged. ``gymnasium.make_vec`` envs take
-      ``num_threads=None`` by default: they time the serial and the threaded step and use the
-      faster, where numba's threads had been the default at N ≥ 64. The results are bitwise the
-      same; only the speed changes. ``gymnasium.make_vec("CraneWindMixture-v0")`` is a native
-      vector env (each sub-env bitwise the single mixture seeded ``seed + i``). In the SB3 adapter
-      (:class:`~crane_env.envs.sb3.CraneWindSB3VecEnv`), infos are plain dicts only where an
-      episode ends. Elsewhere they are lazily built mappings (``LazyInfo``) with the same keys and
-      values, no longer carrying the batch's ``final_obs`` and ``final_info`` keys. A refused reset
-      of ``CraneWindMixture-v0`` no longer moves its generator.
+    * v0: the current version. A change to the spaces, the dynamics or the default reward is a new
+      id version (docs/environment.md, *Versioning*); the changes it kept are listed in CHANGELOG.md.
     """
 
     # gymnasium declares metadata as a plain attribute, not a ClassVar
