@@ -17,6 +17,7 @@ import agents
 import crane_env  # noqa: F401  (registers the tracks)
 from agents.benchmark.batched import BatchedPolicy, batch_agent, run_batched
 from agents.benchmark.runner import run, run_episode
+from agents.classical.lqr_kernel import BatchedLQR
 from agents.learning.sb3_agent import SB3Agent
 from crane_env.envs.contract import OBSERVATION
 from crane_env.envs.tracks import TRACKS
@@ -186,7 +187,8 @@ def test_the_batched_path_refuses_a_mismatched_batch_and_leaves_unknown_agents_t
             return np.zeros(4, dtype=np.float32)
 
     assert batch_agent(Custom(), 3) is None
-    assert batch_agent(agents.load_agent("lqr_pendulum"), 3) is None  # no compiled kernel
+    pendulum = batch_agent(agents.load_agent("lqr_pendulum"), 3)  # the slow-mode design, compiled too
+    assert isinstance(pendulum, BatchedLQR) and pendulum.config.rocking is None
     with pytest.raises(ValueError, match="agent"):
         run_batched(
             "CraneWind-v0", batch_agent(agents.load_agent("zv"), 3), [1, 2], track="paper", agent_name="zv"

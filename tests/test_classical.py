@@ -13,6 +13,7 @@ import scipy.linalg
 from agents.classical.lqr_model import (
     DEFAULT_WEIGHTS,
     STORM_WEIGHTS,
+    LQRConfig,
     LQRWeights,
     axis_model,
     closed_loop_eigenvalues,
@@ -22,6 +23,7 @@ from agents.classical.lqr_model import (
     sway_omega2,
 )
 from crane_env import CraneParams, LoadParams
+from crane_env.physics.kinematics import tip_state
 
 CRANE = CraneParams()
 DT = CRANE.control_period
@@ -39,14 +41,13 @@ def _closed_loop(omega2: float, damping: float) -> tuple[np.ndarray, np.ndarray,
 
 
 def _scheduled_weight_sets() -> list[LQRWeights]:
-    """Every weight set the wind schedule can pick (calm, the three steps between, storm)."""
-    from agents.classical.lqr import LQRAgent
+    """The weight set the wind schedule picks for mean drags per mass (m/s²) of 0 (calm) to 0.4
+    (above the storm end of the schedule), in steps that pick each set once."""
+    from agents.classical.lqr_kernel import kernel_params, weight_level, weight_sets
 
-    agent = LQRAgent()
-    out = []
-    for drag in (0.0, 0.1, 0.15, 0.2, 0.4):  # mean drag per mass (m/s²)
-        out.append(agent._scheduled_weights(drag))
-    return out
+    params = kernel_params(LQRConfig())
+    sets = weight_sets(params)
+    return [sets[weight_level(params, drag)] for drag in (0.0, 0.1, 0.15, 0.2, 0.4)]
 
 
 def test_the_wind_schedule_goes_from_the_calm_to_the_storm_design() -> None:
@@ -176,13 +177,14 @@ def test_observer_tracks_c_on_the_noisy_track() -> None:
     for _ in range(600):
         lqr.act(obs, info)
         action = np.clip(np.asarray(driver.act(obs, info), dtype=float), -1.0, 1.0)
-        lqr._commands[-1] = action  # the observer must know the command that was really given
+        lqr.given(action)  # the observer must know the command that was really given
         obs, _, term, trunc, info = env.step(action)
         state = lqr.observer_state
         assert state is not None
         s = state["rope_offset"] + state["box_offset"]
         sd = state["rope_offset_rate"] + state["box_offset_rate"]
-        tip = lqr._tip(np.asarray(info["joints"]), np.asarray(info["joint_velocities"]))
+        q, qd = np.asarray(info["joints"]), np.asarray(info["joint_velocities"])
+        tip = tip_state(*q[:3], *qd[:3], 0.0, 0.0, 0.0, CRANE.boom_foot_offset, CRANE.boom_foot_height)
         err_s.append(s - (np.asarray(info["load_com"])[:2] - tip[:2]))
         v = np.asarray(info["load_velocity"])[:2] - tip[3:5]
         err_v.append(sd - v)
@@ -288,7 +290,7 @@ def test_the_box_offset_from_the_observation_is_c_minus_the_attachment() -> None
     import crane_env  # noqa: F401
     from agents import load_agent
     from agents.base import observed_load
-    from agents.classical.lqr import box_offset
+    from agents.classical.lqr_kernel import box_offset
 
     env = gym.make("CraneWindPickPlace-v0")
     driver = load_agent("direct_zv")
@@ -296,7 +298,8 @@ def test_the_box_offset_from_the_observation_is_c_minus_the_attachment() -> None
     h = observed_load(obs).attach_height
     offsets, rates = [], []
     for _ in range(150):
-        e, ed = box_offset(obs, h)
+        e0, e1, ed0, ed1 = box_offset(np.asarray(obs, dtype=float), h)
+        e, ed = np.array([e0, e1]), np.array([ed0, ed1])
         truth = (np.asarray(info["load_com"]) - np.asarray(info["attachment"]))[:2]
         np.testing.assert_allclose(e, truth, atol=1e-5)  # float32 observation
         offsets.append(e)
@@ -314,32 +317,36 @@ def test_the_box_offset_from_the_observation_is_c_minus_the_attachment() -> None
 def test_the_drive_model_stops_on_the_joint_limits_as_the_drives_do() -> None:
     """The noisy-track drive model is the drives' own (crane_env.physics.actuators): a telescope driven
     out at full speed parks on its bound, it does not drift past it."""
-    from agents.classical.lqr import LQRAgent
+    from agents.classical.lqr_kernel import _drive_period, kernel_params
 
-    agent = LQRAgent()
+    params = kernel_params(LQRConfig())
     q, qd = np.array([0.0, 19.0, 1.0, 5.0]), np.zeros(4)
+    q1, qd1, record = np.empty(4), np.empty(4), np.empty(8)
     for _ in range(100):
-        q, qd, _ = agent._drive(q, qd, np.array([0.0, 1.0, 0.0, 0.0]))
+        _drive_period(params, q, qd, np.array([0.0, 1.0, 0.0, 0.0]), 0.0, 0.0, 0.0, q1, qd1, record)
+        q, qd = q1.copy(), qd1.copy()
     assert q[1] == pytest.approx(CRANE.limits[1][1], abs=1e-9) and qd[1] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_a_joint_on_its_bound_hands_the_radial_motion_to_the_other() -> None:
-    from agents.classical.lqr import LQRAgent
+    import dataclasses
 
-    agent = LQRAgent()
+    from agents.classical.lqr_kernel import _joint_command, kernel_params, plan_table
+
     start, target = np.array([0.0, 20.0, 1.0, 5.0]), np.array([18.0, 0.0, 3.0])
     plan = plan_reference(start, target, LoadParams(), CRANE)
-    tip = agent._tip(start, np.zeros(4))
+    table = plan_table(plan)  # rows 0 and 1: the reference now and one period on
 
-    def command() -> np.ndarray:  # 1 m/s radially out (φ = 0: along x)
-        ref, ref1 = plan.sample(0.0), plan.sample(1.0)
-        return agent._joint_command(start, tip, np.array([1.0, 0.0]), ref, ref1, com_z=float(plan.com[0, 2]))
+    def command(crane: CraneParams) -> np.ndarray:  # 1 m/s radially out (φ = 0: along x)
+        out = np.empty(4)
+        params = kernel_params(LQRConfig(crane=crane))
+        _joint_command(params, start, 1.0, 0.0, table[0], table[1], float(plan.com[0, 2]), out)
+        return out
 
-    out = command()
+    out = command(CRANE)
     assert abs(out[1]) < 1e-3 and out[2] > 0.0  # the telescope on its 20 m bound takes no share: the luff all
-    agent._limits = np.array(agent._limits)
-    agent._limits[1, 1] = 30.0  # with room to telescope, both share the motion
-    both = command()
+    roomy = dataclasses.replace(CRANE, telescope_limits=(8.0, 30.0))
+    both = command(roomy)  # with room to telescope, both share the motion
     assert both[1] > 0.5 and 0.0 < both[2] < out[2]
 
 

@@ -28,7 +28,10 @@ from collections.abc import Mapping, Sequence
 from types import SimpleNamespace
 from typing import Any, Protocol
 
+import gymnasium as gym
 import numpy as np
+
+from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
 
 from ..base import Agent
 from ..classical.direct import DirectShapedAgent
@@ -36,6 +39,8 @@ from ..classical.lqr import LQRAgent
 from ..classical.lqr_kernel import BatchedLQR
 from ..classical.replay import ReplayAgent
 from ..classical.shaping import ShapedReplayAgent
+from ..learning.clock_schedule import schedule_rate
+from ..learning.residual import N_JOINTS, clock_rate_of
 from ..rollout import EpisodeRecord, EpisodeSamples, episode_record
 
 __all__ = ["BatchAgent", "batch_agent", "run_batched"]
@@ -129,8 +134,6 @@ class BatchedResidual:
         self.policy.reset(mask)
 
     def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        from ..learning.residual import N_JOINTS, clock_rate_of
-
         run = _mask(self.num_envs, active)
         correction = self.policy.act(obs, run)
         if self.clock > 0:
@@ -163,8 +166,6 @@ class BatchedSchedule:
         self.steps[m] = 0
 
     def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        from ..learning.clock_schedule import schedule_rate
-
         run = _mask(self.num_envs, active)
         decide = run & (self.steps == 0)
         if self.period > 0:
@@ -185,8 +186,7 @@ def batch_agent(agent: Agent, num_envs: int) -> BatchAgent | None:
     act otherwise."""
     kind = type(agent)
     if kind is LQRAgent:
-        config = agent.config  # type: ignore[attr-defined]
-        return None if config.rocking is None else BatchedLQR(config, num_envs)
+        return BatchedLQR(agent.config, num_envs)  # type: ignore[attr-defined]
     if kind in (ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
         return BatchedCopies(agent, num_envs)
     module = kind.__module__
@@ -224,10 +224,6 @@ def run_batched(
     ``gymnasium.make(env_id, **env_kwargs)`` for every seed at once, on the native vector env (one
     numba thread: the benchmark's processes already use the cores). The records are in the order of
     ``seeds``; a sub-environment whose episode has ended idles (its rows inactive) until all have."""
-    import gymnasium as gym
-
-    from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
-
     n = len(seeds)
     if agent.num_envs != n:
         raise ValueError(f"agent: a batch of {agent.num_envs} for {n} seeds")

@@ -1,10 +1,9 @@
-"""The LQR of :mod:`agents.classical.lqr` as compiled kernels over N controllers at once.
+"""The LQR (:mod:`agents.classical.lqr`) as compiled kernels over N controllers at once.
 
-:class:`BatchedLQR` steps N copies of :class:`~agents.classical.lqr.LQRAgent` (one per sub-environment of a
-vector env) from an ``(N, 44)`` (or ``(N, 42)``, ``observe_wind=False``) observation array to an
-``(N, 4)`` action array. It is the same controller: the same reference, gains, filter and commands,
-to rounding (``tests/test_lqr_kernel.py`` checks the actions to 1e-9 against the Python agent on
-every track, the noisy track's two-heading filter included).
+:class:`BatchedLQR` steps N controllers (one per sub-environment of a vector env) from an ``(N, 44)``
+(or ``(N, 42)``, ``observe_wind=False``) observation array to an ``(N, 4)`` action array;
+:class:`~agents.classical.lqr.LQRAgent` is this kernel with N = 1. The controller exists only here;
+its design (the settings, the models, the reference plan) is :mod:`agents.classical.lqr_model`.
 
 Layout, in the manner of gymnax and brax: the controllers' state lives in explicit arrays
 (:class:`KernelState`, one row per controller) and the design in a frozen parameter vector
@@ -15,13 +14,13 @@ Python once per episode, on the first observation after :meth:`BatchedLQR.reset`
 operation is compiled: the wind feed-forward, the gain schedule, the drive model and the Kalman
 filters under both headings with the Smith predictor, and the joint commands.
 
-The gains: :mod:`agents.classical.lqr` solves the discrete algebraic Riccati equation (scipy's Schur method)
-on a grid of the rope length (1 cm; the observer's model on 1 mm) and the aerodynamic damping
-(0.002/s), cached. The kernel solves the same equation on the same grid points, by the structured
-doubling algorithm in float64 iterated to convergence, and the zero-order holds by a Padé(13)
-scaling-and-squaring matrix exponential, each cached per controller in a direct-mapped table; the
-two solvers agree to about 1e-12, so the grid, and with it every scheduling decision, is the Python
-agent's.
+The gains: the design module (:mod:`agents.classical.lqr_model`) solves the discrete algebraic
+Riccati equation by scipy's Schur method; the kernel solves it on a grid of the rope length (1 cm;
+the observer's model on 1 mm), of ω² for the slow-mode design (0.1 %) and of the aerodynamic damping
+(0.002/s), by the structured doubling algorithm in float64 iterated to convergence, and the
+zero-order holds by a Padé(13) scaling-and-squaring matrix exponential, each cached per controller;
+the two solvers agree to about 1e-12 (``tests/test_lqr_kernel.py`` checks the gains and the
+observer's model against the design module's).
 
 No fastmath: the same seed gives the same bits.
 """
@@ -40,10 +39,31 @@ from crane_env.physics.actuators import plan_joint
 from crane_env.physics.kinematics import tip_state
 
 from ..base import observed_load
-from .lqr import LQR_PRESETS, LQRConfig
-from .lqr_model import LQRWeights, plan_reference
+from .lqr_linalg import dlqr_gain, dlqr_gain7, matmul, zero_order_hold
+from .lqr_model import (
+    LQR_PRESETS,
+    MAX_CLOCK_RATE,
+    LQRConfig,
+    LQRWeights,
+    ReferencePlan,
+    axis_matrices,
+    observer_matrices,
+    plan_reference,
+    rocking_matrices,
+)
+from .shaping import compound_period
 
-__all__ = ["BATCHED_PRESETS", "BatchedLQR", "KernelState", "kernel_params", "lqr_step"]
+__all__ = [
+    "BATCHED_PRESETS",
+    "BatchedLQR",
+    "KernelState",
+    "box_offset",
+    "kernel_params",
+    "lqr_step",
+    "plan_table",
+    "weight_level",
+    "weight_sets",
+]
 
 #: The registry's names (:func:`agents.load_agent`) of the designs this kernel runs, and their
 #: :data:`~agents.classical.lqr.LQR_PRESETS` (``classical`` is ``lqr``).
@@ -68,7 +88,8 @@ _S_MASS, _S_LEN, _S_WID, _S_HGT, _S_ATT, _S_CD = 23, 24, 25, 26, 27, 28
 _S_STIFF = 29  # the rocking stiffness m·g·h/J along world x, y (start heading) and with the mean J (3)
 _S_NPLAN, _S_END, _S_TARGET = 32, 33, 34  # plan rows, its end step, C's target (3)
 _S_NGAIN, _S_NOBS = 37, 38  # Riccati solves and observer discretisations so far (diagnostics)
-_S_SIZE = 39
+_S_JXX, _S_JYY = 39, 40  # the box's moments of inertia about body x, y (kg·m², the slow mode's period)
+_S_SIZE = 41
 
 # plan columns: q (4), qd (4), tip velocity (3), tip acceleration (2), sway (2), sway rate (2), com (3)
 _C_Q, _C_QD, _C_TV, _C_ACC, _C_SW, _C_SWR, _C_COM = 0, 4, 8, 11, 13, 15, 17
@@ -97,8 +118,8 @@ _OMEGA = OBSERVATION.offset("omega")
 
 def kernel_params(config: LQRConfig) -> np.ndarray:
     """The frozen parameter vector (float64, read-only) of :func:`lqr_step` for ``config``: the crane,
-    the design settings and the five weight sets of the wind schedule (as
-    :meth:`agents.classical.lqr.LQRAgent._scheduled_weights` interpolates them)."""
+    the design settings and the five weight sets of the wind schedule (:func:`weight_level`: the
+    calm weights, three steps interpolated between, the storm weights)."""
     crane: CraneParams = config.crane
     p = np.zeros(_P_SIZE)
     p[_P_DT], p[_P_G], p[_P_AIR] = crane.control_period, crane.gravity, crane.air_density
@@ -143,9 +164,9 @@ class KernelState:
     """The state of N controllers, one row each (the arrays :func:`lqr_step` advances in place).
 
     Attributes:
-        scalars (N, 39): the episode's scalars (started, noisy, reference clock and rate, unwrapped
+        scalars (N, 41): the episode's scalars (started, noisy, reference clock and rate, unwrapped
             slew, ∫c, the filtered and mean wind, the drive model's joints, the commands given, the
-            heading hypothesis and its scores, the load and its rocking stiffness, the plan's length,
+            heading hypothesis and its scores, the load, its rocking stiffness and inertias, the plan's length,
             end and target, and the Riccati solves and observer discretisations so far).
         plan (N, rows, 20): the reference plan's rows (q, q̇, tip velocity and acceleration, the
             reference pendulum's offset and rate, C); grown when a plan is longer.
@@ -190,352 +211,6 @@ class KernelState:
         return state
 
 
-# --- linear algebra --------------------------------------------------------------------------------
-@njit(cache=True)
-def _matmul(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    """out ← a b (out may not alias a or b); each entry summed over k in order, the rows of b
-    streamed (independent chains, which the compiler vectorises without reassociating a sum)."""
-    n, m, p = a.shape[0], a.shape[1], b.shape[1]
-    for i in range(n):
-        for j in range(p):
-            out[i, j] = 0.0
-        for k in range(m):
-            f = a[i, k]
-            for j in range(p):
-                out[i, j] += f * b[k, j]
-
-
-@njit(cache=True)
-def _matmul_tn(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    """out ← aᵀ b (out may not alias a or b)."""
-    n, m, p = a.shape[1], a.shape[0], b.shape[1]
-    for i in range(n):
-        for j in range(p):
-            out[i, j] = 0.0
-    for k in range(m):
-        for i in range(n):
-            f = a[k, i]
-            for j in range(p):
-                out[i, j] += f * b[k, j]
-
-
-@njit(cache=True)
-def _solve_inplace(a: np.ndarray, b: np.ndarray) -> None:
-    """b ← a⁻¹ b by Gaussian elimination with partial pivoting (a is overwritten)."""
-    n, m = a.shape[0], b.shape[1]
-    for c in range(n):
-        piv, best = c, abs(a[c, c])
-        for r in range(c + 1, n):
-            if abs(a[r, c]) > best:
-                piv, best = r, abs(a[r, c])
-        if piv != c:
-            for j in range(n):
-                a[c, j], a[piv, j] = a[piv, j], a[c, j]
-            for j in range(m):
-                b[c, j], b[piv, j] = b[piv, j], b[c, j]
-        inv = 1.0 / a[c, c]
-        for r in range(c + 1, n):
-            f = a[r, c] * inv
-            if f != 0.0:
-                for j in range(c, n):
-                    a[r, j] -= f * a[c, j]
-                for j in range(m):
-                    b[r, j] -= f * b[c, j]
-    for c in range(n - 1, -1, -1):
-        inv = 1.0 / a[c, c]
-        for j in range(m):
-            acc = b[c, j]
-            for k in range(c + 1, n):
-                acc -= a[c, k] * b[k, j]
-            b[c, j] = acc * inv
-
-
-_PADE13 = np.array(
-    [
-        64764752532480000.0,
-        32382376266240000.0,
-        7771770303897600.0,
-        1187353796428800.0,
-        129060195264000.0,
-        10559470521600.0,
-        670442572800.0,
-        33522128640.0,
-        1323241920.0,
-        40840800.0,
-        960960.0,
-        16380.0,
-        182.0,
-        1.0,
-    ]
-)
-
-
-@njit(cache=True)
-def _expm(a: np.ndarray) -> np.ndarray:
-    """exp(a) by Padé(13) scaling and squaring (Higham 2005); the polynomials summed in place, in
-    the order of the array expressions they replace (the same bits, without their temporaries)."""
-    n = a.shape[0]
-    norm = 0.0
-    for j in range(n):
-        col = 0.0
-        for i in range(n):
-            col += abs(a[i, j])
-        norm = max(norm, col)
-    s = 0
-    if norm > 5.371920351148152:
-        s = max(0, math.ceil(math.log2(norm / 5.371920351148152)))
-    scale = 0.5**s
-    x = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            x[i, j] = a[i, j] * scale
-    b = _PADE13
-    x2, x4, x6 = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    _matmul(x, x, x2)
-    _matmul(x2, x2, x4)
-    _matmul(x4, x2, x6)
-    w1, z1 = np.empty((n, n)), np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            w1[i, j] = b[13] * x6[i, j] + b[11] * x4[i, j] + b[9] * x2[i, j]
-            z1[i, j] = b[12] * x6[i, j] + b[10] * x4[i, j] + b[8] * x2[i, j]
-    tmp, w = np.empty((n, n)), np.empty((n, n))
-    _matmul(x6, w1, tmp)
-    for i in range(n):
-        for j in range(n):
-            eye = 1.0 if i == j else 0.0
-            w[i, j] = tmp[i, j] + b[7] * x6[i, j] + b[5] * x4[i, j] + b[3] * x2[i, j] + b[1] * eye
-    u = np.empty((n, n))
-    _matmul(x, w, u)
-    _matmul(x6, z1, tmp)
-    num, den = np.empty((n, n)), np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            eye = 1.0 if i == j else 0.0
-            v = tmp[i, j] + b[6] * x6[i, j] + b[4] * x4[i, j] + b[2] * x2[i, j] + b[0] * eye
-            num[i, j] = v + u[i, j]
-            den[i, j] = v - u[i, j]
-    _solve_inplace(den, num)
-    r = num
-    for _ in range(s):
-        _matmul(r, r, tmp)
-        r[:, :] = tmp
-    return r
-
-
-@njit(cache=True)
-def _zero_order_hold(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(Φ, Γ) of ẋ = A x + B u, u held over dt (as agents.classical.lqr_model._zero_order_hold)."""
-    n = a.shape[0]
-    m = np.zeros((n + 1, n + 1))
-    m[:n, :n] = a
-    m[:n, n] = b
-    e = _expm(m * dt)
-    return e[:n, :n].copy(), e[:n, n].copy()
-
-
-@njit(cache=True)
-def _dlqr_gain(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: float, out: np.ndarray) -> None:
-    """The gain K (n,) of min Σ zᵀQz + r·u² for z' = Φz + Γu: the stabilising solution of the DARE
-    by the structured doubling algorithm, iterated to convergence in float64."""
-    n = phi.shape[0]
-    ak = phi.copy()
-    gk = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            gk[i, j] = gamma[i] * gamma[j] / r
-    hk = q.copy()
-    w = np.empty((n, n))
-    rhs = np.empty((n, 2 * n))
-    t1 = np.empty((n, n))
-    t2 = np.empty((n, n))
-    wa, wg, akt = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    for _ in range(100):
-        # W = I + G H;  [W⁻¹A | W⁻¹G]
-        _matmul(gk, hk, w)
-        for i in range(n):
-            w[i, i] += 1.0
-            for j in range(n):
-                rhs[i, j] = ak[i, j]
-                rhs[i, n + j] = gk[i, j]
-        _solve_inplace(w, rhs)
-        for i in range(n):
-            for j in range(n):
-                wa[i, j] = rhs[i, j]
-                wg[i, j] = rhs[i, n + j]
-        # H' = H + Aᵀ H W⁻¹A
-        _matmul(hk, wa, t1)
-        change, size = 0.0, 0.0
-        _matmul_tn(ak, t1, t2)
-        for i in range(n):
-            for j in range(n):
-                v = hk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
-                change = max(change, abs(v - hk[i, j]))
-                size = max(size, abs(v))
-                t1[i, j] = v
-        # G' = G + A W⁻¹G Aᵀ;  A' = A W⁻¹A
-        _matmul(ak, wg, w)
-        for i in range(n):
-            for j in range(n):
-                akt[i, j] = ak[j, i]
-        _matmul(w, akt, t2)
-        for i in range(n):
-            for j in range(n):
-                gk[i, j] = gk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
-        _matmul(ak, wa, w)
-        ak[:, :] = w
-        hk[:, :] = t1
-        # quadratic convergence: after a change of ε the next is about ε², below float64's resolution
-        if change <= 1e-10 * size:
-            break
-    # K = (r + ΓᵀPΓ)⁻¹ ΓᵀPΦ
-    pg = hk @ gamma
-    denom = r
-    for i in range(n):
-        denom += gamma[i] * pg[i]
-    for j in range(n):
-        acc = 0.0
-        for i in range(n):
-            acc += pg[i] * phi[i, j]
-        out[j] = acc / denom
-
-
-#: The rocking model's state size (c, ċ, a, ȧ, e, ė, ∫c), a compile-time constant for _dlqr_gain7.
-_R = 7
-
-
-@njit(cache=True)
-def _dlqr_gain7(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: float, out: np.ndarray) -> None:
-    """:func:`_dlqr_gain` for the rocking model's seven states: the same iteration, with every loop
-    of a size known when compiling (unrolled and vectorised: about twice as fast), and stopped as soon
-    as H has converged (the last iteration's G and A are not needed)."""
-    n = _R
-    ak, gk, hk = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            ak[i, j] = phi[i, j]
-            gk[i, j] = gamma[i] * gamma[j] / r
-            hk[i, j] = q[i, j]
-    w, rhs = np.empty((n, n)), np.empty((n, 2 * n))
-    t1, t2 = np.empty((n, n)), np.empty((n, n))
-    wa, wg = np.empty((n, n)), np.empty((n, n))
-    for _ in range(100):
-        # W = I + G H
-        for i in range(n):
-            for j in range(n):
-                w[i, j] = 0.0
-            for k in range(n):
-                f = gk[i, k]
-                for j in range(n):
-                    w[i, j] += f * hk[k, j]
-            w[i, i] += 1.0
-            for j in range(n):
-                rhs[i, j] = ak[i, j]
-                rhs[i, n + j] = gk[i, j]
-        # rhs <- W^-1 rhs (partial pivoting, as _solve_inplace)
-        for c in range(n):
-            piv, best = c, abs(w[c, c])
-            for rr in range(c + 1, n):
-                if abs(w[rr, c]) > best:
-                    piv, best = rr, abs(w[rr, c])
-            if piv != c:
-                for j in range(n):
-                    w[c, j], w[piv, j] = w[piv, j], w[c, j]
-                for j in range(2 * _R):
-                    rhs[c, j], rhs[piv, j] = rhs[piv, j], rhs[c, j]
-            inv = 1.0 / w[c, c]
-            for rr in range(c + 1, n):
-                f = w[rr, c] * inv
-                if f != 0.0:
-                    for j in range(c, n):
-                        w[rr, j] -= f * w[c, j]
-                    for j in range(2 * _R):
-                        rhs[rr, j] -= f * rhs[c, j]
-        for c in range(n - 1, -1, -1):
-            inv = 1.0 / w[c, c]
-            for j in range(2 * _R):
-                acc = rhs[c, j]
-                for k in range(c + 1, n):
-                    acc -= w[c, k] * rhs[k, j]
-                rhs[c, j] = acc * inv
-        for i in range(n):
-            for j in range(n):
-                wa[i, j] = rhs[i, j]
-                wg[i, j] = rhs[i, n + j]
-        # H' = H + A^T H W^-1 A
-        for i in range(n):
-            for j in range(n):
-                t1[i, j] = 0.0
-            for k in range(n):
-                f = hk[i, k]
-                for j in range(n):
-                    t1[i, j] += f * wa[k, j]
-        for i in range(n):
-            for j in range(n):
-                t2[i, j] = 0.0
-        for k in range(n):
-            for i in range(n):
-                f = ak[k, i]
-                for j in range(n):
-                    t2[i, j] += f * t1[k, j]
-        change, size = 0.0, 0.0
-        for i in range(n):
-            for j in range(n):
-                v = hk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
-                change = max(change, abs(v - hk[i, j]))
-                size = max(size, abs(v))
-                t1[i, j] = v
-        for i in range(n):
-            for j in range(n):
-                hk[i, j] = t1[i, j]
-        # quadratic convergence: after a change of ε the next is about ε², below float64's resolution
-        if change <= 1e-10 * size:
-            break
-        # G' = G + A W^-1 G A^T
-        for i in range(n):
-            for j in range(n):
-                w[i, j] = 0.0
-            for k in range(n):
-                f = ak[i, k]
-                for j in range(n):
-                    w[i, j] += f * wg[k, j]
-        for i in range(n):
-            for j in range(n):
-                t2[i, j] = 0.0
-            for k in range(n):
-                f = w[i, k]
-                for j in range(n):
-                    t2[i, j] += f * ak[j, k]
-        for i in range(n):
-            for j in range(n):
-                gk[i, j] = gk[i, j] + 0.5 * (t2[i, j] + t2[j, i])
-        # A' = A W^-1 A
-        for i in range(n):
-            for j in range(n):
-                w[i, j] = 0.0
-            for k in range(n):
-                f = ak[i, k]
-                for j in range(n):
-                    w[i, j] += f * wa[k, j]
-        for i in range(n):
-            for j in range(n):
-                ak[i, j] = w[i, j]
-    denom = r
-    pg = np.zeros(n)
-    for i in range(n):
-        acc = 0.0
-        for k in range(n):
-            acc += hk[i, k] * gamma[k]
-        pg[i] = acc
-    for i in range(n):
-        denom += gamma[i] * pg[i]
-    for j in range(n):
-        acc = 0.0
-        for i in range(n):
-            acc += pg[i] * phi[i, j]
-        out[j] = acc / denom
-
-
 # --- the models (agents.classical.lqr_model) ---------------------------------------------------------------
 @njit(cache=True)
 def _rocking_gain(
@@ -550,19 +225,8 @@ def _rocking_gain(
     out: np.ndarray,
 ) -> None:
     """K (7,) of the double pendulum's LQR (classical_model.rocking_lqr_gain, at its grid point)."""
-    length = max(rho, 1e-3)
-    k = stiff
-    a = np.zeros((7, 7))
-    a[0, 1] = 1.0
-    a[1, 1], a[1, 2] = -damping, -g / length
-    a[2, 3] = 1.0
-    a[3, 1], a[3, 2], a[3, 4] = -damping, -(g + k * h) / length, k
-    a[4, 5] = 1.0
-    a[5, 2], a[5, 4] = k * h / length, -k
-    a[6, 0] = 1.0
-    b = np.zeros(7)
-    b[3] = -1.0
-    phi, gamma = _zero_order_hold(a, b, dt)
+    a, b = rocking_matrices(rho, h, stiff, damping, g)
+    phi, gamma = zero_order_hold(a, b, dt)
     # Q = Tᵀ diag(1/w²) T with T the map (c, ċ, a + e, ȧ + ė, I) of the seven states, plus 1/rocking² on ė
     qc, qcd, qs = 1.0 / weights[0] ** 2, 1.0 / weights[1] ** 2, 1.0 / weights[2] ** 2
     qsd, qi = 1.0 / weights[3] ** 2, 1.0 / weights[4] ** 2
@@ -571,25 +235,18 @@ def _rocking_gain(
     q[2, 2] = q[2, 4] = q[4, 2] = q[4, 4] = qs
     q[3, 3] = q[3, 5] = q[5, 3] = q[5, 5] = qsd
     q[5, 5] += 1.0 / rocking**2
-    _dlqr_gain7(phi, gamma, q, 1.0 / weights[5] ** 2, out)
+    dlqr_gain7(phi, gamma, q, 1.0 / weights[5] ** 2, out)
 
 
 @njit(cache=True)
 def _pendulum_gain(omega2: float, damping: float, dt: float, weights: np.ndarray, out: np.ndarray) -> None:
     """K (5,) of the slow mode's LQR (classical_model.lqr_gain, at its grid point)."""
-    a = np.zeros((5, 5))
-    a[0, 1] = 1.0
-    a[1, 2], a[1, 1] = -omega2, -damping
-    a[2, 3] = 1.0
-    a[3, 2], a[3, 1] = -omega2, -damping
-    a[4, 0] = 1.0
-    b = np.zeros(5)
-    b[3] = -1.0
-    phi, gamma = _zero_order_hold(a, b, dt)
+    a, b = axis_matrices(omega2, damping)
+    phi, gamma = zero_order_hold(a, b, dt)
     q = np.zeros((5, 5))
     for i in range(5):
         q[i, i] = 1.0 / weights[i] ** 2
-    _dlqr_gain(phi, gamma, q, 1.0 / weights[5] ** 2, out)
+    dlqr_gain(phi, gamma, q, 1.0 / weights[5] ** 2, out)
 
 
 @njit(cache=True)
@@ -642,10 +299,10 @@ def _gain_row(
 def _pendulum_row(
     p: np.ndarray, s: np.ndarray, keys: np.ndarray, table: np.ndarray, rho: float, damping: float, level: int
 ) -> np.ndarray:
-    """The cached slow-mode gain (5,) for a load without an attachment offset (ω² = g/ρ)."""
-    g = p[_P_G]
-    period = 2.0 * math.pi * math.sqrt(rho / g)
-    period = 0.5 * (period + period)
+    """The cached slow-mode gain (5,) (lqr_model.lqr_gain of lqr_model.sway_omega2: the compound
+    pendulum's period, the mean of the radial and tangential planes, on its grid of ω²)."""
+    g, m, h = p[_P_G], s[_S_MASS], s[_S_ATT]
+    period = 0.5 * (compound_period(m, rho, h, g, s[_S_JYY]) + compound_period(m, rho, h, g, s[_S_JXX]))
     omega2 = (2.0 * math.pi / period) ** 2
     iw = int(np.rint(math.log(omega2) * 1000.0))
     ib = int(np.rint(damping / 0.002))
@@ -666,22 +323,31 @@ def _observer_row(
     ib = int(np.rint(damping / 0.002))
     i = _slot(il, ib, axis, 5, keys.shape[0])
     if keys[i, 0] != il or keys[i, 1] != ib or keys[i, 2] != axis:
-        length, h, g = max(il / 1000.0, 1e-3), s[_S_ATT], p[_P_G]
         k = s[_S_STIFF + (2 if axis < 0 else axis)]
-        b = ib * 0.002
-        a = np.zeros((5, 5))
-        a[0, 1] = 1.0
-        a[1, 0], a[1, 1], a[1, 2], a[1, 3], a[1, 4] = -(g + k * h) / length, -b, k, -b, 1.0
-        a[2, 3] = 1.0
-        a[3, 0], a[3, 2] = k * h / length, -k
-        bb = np.zeros(5)
-        bb[1] = 1.0
-        phi, gamma = _zero_order_hold(a, bb, p[_P_DT])
+        a, b = observer_matrices(il / 1000.0, s[_S_ATT], k, ib * 0.002, p[_P_G])
+        phi, gamma = zero_order_hold(a, b, p[_P_DT])
         table[i, :, :5] = phi
         table[i, :, 5] = gamma
         keys[i, 0], keys[i, 1], keys[i, 2] = il, ib, axis
         s[_S_NOBS] += 1.0
     return table[i]
+
+
+@njit(cache=True)
+def weight_level(p: np.ndarray, mean_drag: float) -> int:
+    """The wind schedule's weight set (0 … 4, an index into the five of :func:`kernel_params`: the
+    calm weights, three steps between, the storm weights) for the mean wind's drag per mass on the
+    load ``mean_drag`` (m/s²); 0 without storm weights."""
+    if p[_P_STORM] == 0.0:
+        return 0
+    lo, hi = p[_P_SLO], p[_P_SHI]
+    return int(np.rint(4.0 * min(max((mean_drag - lo) / (hi - lo), 0.0), 1.0)))
+
+
+def weight_sets(params: np.ndarray) -> list[LQRWeights]:
+    """The five weight sets of the wind schedule in the parameter vector ``params``
+    (:func:`kernel_params`), by :func:`weight_level`."""
+    return [LQRWeights(*map(float, params[_P_WEIGHTS + 6 * i : _P_WEIGHTS + 6 * i + 6])) for i in range(5)]
 
 
 # --- one controller's step ------------------------------------------------------------------------------
@@ -746,7 +412,8 @@ def _joint_command(
     com_z: float,
     out: np.ndarray,
 ) -> None:
-    """LQRAgent._joint_command: normalised joint commands for the tip velocity (vx, vy)."""
+    """Normalised joint commands (into ``out`` (4,)) that give the tip the horizontal velocity (vx, vy)
+    (m/s), the reference now (``ref``) and one control period on (``ref1``)."""
     phi, r, th = q[0], q[1], q[2]
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
     radius = r * st - p[_P_R0]
@@ -790,7 +457,7 @@ def _drive_period(
     qd1: np.ndarray,
     record: np.ndarray,
 ) -> None:
-    """LQRAgent._period: one period of the drives from (q, q̇) under ``command``, and its record."""
+    """One period of the drives (the model the noisy-track filter predicts with) from (q, q̇) under ``command``, and its record."""
     dt = p[_P_DT]
     qdd = np.empty(4)
     for j in range(4):
@@ -826,7 +493,7 @@ def _observer_step(
     turned: bool,
     out: np.ndarray,
 ) -> None:
-    """LQRAgent._observer_step: x (5, 2) over one recorded period into out (may not alias x)."""
+    """The observer's state x (5, 2) over one recorded period into out (may not alias x)."""
     for axis in range(2):
         v = record[6 + axis] - record[2 + axis] - record[1] * record[4 + axis]
         m = _observer_row(p, s, keys, table, record[0], record[1], _inertia_axis(p, axis, turned))
@@ -856,7 +523,7 @@ def _estimate(
     qd_out: np.ndarray,
     x_out: np.ndarray,
 ) -> None:
-    """LQRAgent._estimate (noisy track): the joints, rates and the filter's state (5, 2) when this
+    """The noisy track's estimate: the joints, rates and the filter's state (5, 2) when this
     step's command acts (``dead_time_steps`` ahead)."""
     dt = p[_P_DT]
     k = int(s[_S_K])
@@ -907,7 +574,7 @@ def _estimate(
             m = _observer_row(p, s, keys, table, old[0], old[1], _inertia_axis(p, axis, turned))
             phi = m[:, :5]
             cov = kf_p[h, axis]
-            _matmul(phi, cov, tmp)
+            matmul(phi, cov, tmp)
             for i in range(5):
                 for j in range(5):
                     acc = 0.0
@@ -952,6 +619,17 @@ def _estimate(
 
 
 @njit(cache=True)
+def box_offset(obs: np.ndarray, attach_height: float) -> tuple[float, float, float, float]:
+    """The box's own horizontal offset of C from the attachment P, ``e = C − P = −h·z_body`` (m, x and
+    y), and its rate ``ω × e`` (m/s, x and y), from an observation of the true state (``body_z``,
+    ``omega``; float64 (44,)) and the attachment offset h (m)."""
+    h = attach_height
+    a0, a1, a2 = -h * obs[_BODY_Z], -h * obs[_BODY_Z + 1], -h * obs[_BODY_Z + 2]
+    o0, o1, o2 = obs[_OMEGA], obs[_OMEGA + 1], obs[_OMEGA + 2]
+    return a0, a1, o1 * a2 - o2 * a1, o2 * a0 - o0 * a2
+
+
+@njit(cache=True)
 def _step_one(
     p: np.ndarray,
     s: np.ndarray,
@@ -968,7 +646,7 @@ def _step_one(
     obs: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """LQRAgent.act for one controller whose episode has started (its plan set)."""
+    """One control step of one controller whose episode has started (its plan set)."""
     dt, g, air = p[_P_DT], p[_P_G], p[_P_AIR]
     n = int(s[_S_NPLAN])
     joints = obs[_JOINTS : _JOINTS + 4].copy()
@@ -1025,11 +703,7 @@ def _step_one(
         s1 = (obs[_COM_ERR + 1] + s[_S_TARGET + 1]) - t[1]
         sd0 = obs[_COM_VEL] - t[3]
         sd1 = obs[_COM_VEL + 1] - t[4]
-        # the box's offset e = −h·z_body and its rate ω × e
-        a0, a1, a2 = -h * obs[_BODY_Z], -h * obs[_BODY_Z + 1], -h * obs[_BODY_Z + 2]
-        o0, o1, o2 = obs[_OMEGA], obs[_OMEGA + 1], obs[_OMEGA + 2]
-        e0, e1 = a0, a1
-        ed0, ed1 = o1 * a2 - o2 * a1, o2 * a0 - o0 * a2
+        e0, e1, ed0, ed1 = box_offset(obs, h)
         x[0, 0], x[0, 1] = s0 - e0, s1 - e1
         x[1, 0], x[1, 1] = sd0 - ed0, sd1 - ed1
         x[2, 0], x[2, 1] = e0, e1
@@ -1054,10 +728,7 @@ def _step_one(
     mean_speed = math.hypot(mwx, mwy)
     mean_area = _area(s, mwx, mwy, hx, hy)
     mean_drag = 0.5 * air * cdrag * mean_area * mean_speed**2 / mass
-    level = 0
-    if p[_P_STORM] != 0.0:
-        lo, hi = p[_P_SLO], p[_P_SHI]
-        level = int(np.rint(4.0 * min(max((mean_drag - lo) / (hi - lo), 0.0), 1.0)))
+    level = weight_level(p, mean_drag)
     turned = s[_S_TURNED] != 0.0
     u = np.empty(2)
     cc, ccd = (c0, c1), (cd0, cd1)
@@ -1144,13 +815,26 @@ def lqr_step(
         )
 
 
+def plan_table(plan: ReferencePlan) -> np.ndarray:
+    """The reference plan's rows as the kernel reads them (float64 (rows, 20)): q (4), q̇ (4), tip
+    velocity (3), tip acceleration (2), the reference pendulum's offset (2) and rate (2), C (3)."""
+    table = np.zeros((len(plan.q), _C_SIZE))
+    table[:, _C_Q : _C_Q + 4] = plan.q
+    table[:, _C_QD : _C_QD + 4] = plan.qd
+    table[:, _C_TV : _C_TV + 3] = plan.tip_velocity
+    table[:, _C_ACC : _C_ACC + 2] = plan.tip_acceleration
+    table[:, _C_SW : _C_SW + 2] = plan.sway
+    table[:, _C_SWR : _C_SWR + 2] = plan.sway_rate
+    table[:, _C_COM : _C_COM + 3] = plan.com
+    return table
+
+
 # --- the batched agent ------------------------------------------------------------------------------
 class BatchedLQR:
-    """N copies of :class:`~agents.classical.lqr.LQRAgent` stepped by one compiled call (module docstring).
+    """N LQR controllers stepped by one compiled call (module docstring).
 
     Args:
-        config: the design (:class:`~agents.classical.lqr.LQRConfig`; e.g. ``LQR_PRESETS["lqr_fast"]``). The
-            slow-mode design (``rocking=None``, ``lqr_pendulum``) is not compiled: ValueError.
+        config: the design (:class:`~agents.classical.lqr.LQRConfig`; e.g. ``LQR_PRESETS["lqr_fast"]``).
         num_envs: N (≥ 1).
 
     Use with an auto-resetting vector env: ``reset()`` before the first step, ``reset(mask)`` for
@@ -1162,8 +846,6 @@ class BatchedLQR:
         config = LQR_PRESETS["lqr"] if config is None else config
         if not isinstance(config, LQRConfig):
             raise ValueError(f"config: expected an LQRConfig, got {config!r}")
-        if config.rocking is None:
-            raise ValueError("config.rocking: the slow-mode design (rocking=None) has no compiled kernel")
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
         self.config = config
@@ -1182,8 +864,6 @@ class BatchedLQR:
 
     def set_clock_rate(self, rate: float | np.ndarray) -> None:
         """Every controller's (or each one's, (N,)) clock rate in (0, 2] until the next reset."""
-        from .lqr import MAX_CLOCK_RATE
-
         rates = np.broadcast_to(np.asarray(rate, dtype=float), (self.num_envs,))
         if not np.all(np.isfinite(rates) & (rates > 0.0) & (rates <= MAX_CLOCK_RATE)):
             raise ValueError(f"clock_rate: expected rates in (0, {MAX_CLOCK_RATE}], got {rate!r}")
@@ -1193,6 +873,27 @@ class BatchedLQR:
     def quarter_turn(self) -> np.ndarray:
         """Per controller: the noisy-track filter's heading hypothesis in use (bool, (N,); False off it)."""
         return self.state.scalars[:, _S_TURNED] != 0.0
+
+    @property
+    def started(self) -> np.ndarray:
+        """Per controller: whether its episode has begun (it has acted since its reset; bool, (N,))."""
+        return self.state.scalars[:, _S_STARTED] != 0.0
+
+    @property
+    def noisy(self) -> np.ndarray:
+        """Per controller: whether its episode is on the noisy track (read from the first observation;
+        bool, (N,))."""
+        return self.state.scalars[:, _S_NOISY] != 0.0
+
+    def given(self, e: int, command: np.ndarray) -> None:
+        """Controller ``e``'s drives were given ``command`` (normalised, (4,)) at its last step, not its
+        own: its noisy-track filter predicts with it (a passive observer of another controller).
+        Nothing before its first step or off the noisy track."""
+        s = self.state.scalars[e]
+        k = int(s[_S_K])
+        if k > 0 and s[_S_NOISY] != 0.0:
+            commands = self.state.commands[e]
+            commands[(k - 1) % commands.shape[0]] = np.clip(np.asarray(command, dtype=float), -1.0, 1.0)
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Forget the episodes of the controllers in ``mask`` (bool (N,); None: all)."""
@@ -1210,7 +911,7 @@ class BatchedLQR:
         st.obs_keys[idx] = -1
 
     def _start(self, e: int, obs: np.ndarray) -> None:
-        """Plan controller ``e``'s episode from its first observation (LQRAgent._start)."""
+        """Plan controller ``e``'s episode from its first observation ."""
         config, st = self.config, self.state
         crane = config.crane
         load = observed_load(obs)
@@ -1236,14 +937,7 @@ class BatchedLQR:
             grown = np.zeros((self.num_envs, max(rows, 2 * st.plan.shape[1]), _C_SIZE))
             grown[:, : st.plan.shape[1]] = st.plan
             st.plan = grown
-        table = st.plan[e]
-        table[:rows, _C_Q : _C_Q + 4] = plan.q
-        table[:rows, _C_QD : _C_QD + 4] = plan.qd
-        table[:rows, _C_TV : _C_TV + 3] = plan.tip_velocity
-        table[:rows, _C_ACC : _C_ACC + 2] = plan.tip_acceleration
-        table[:rows, _C_SW : _C_SW + 2] = plan.sway
-        table[:rows, _C_SWR : _C_SWR + 2] = plan.sway_rate
-        table[:rows, _C_COM : _C_COM + 3] = plan.com
+        st.plan[e, :rows] = plan_table(plan)
         s = st.scalars[e]
         s[_S_STARTED] = 1.0
         s[_S_NOISY] = float(
@@ -1260,6 +954,7 @@ class BatchedLQR:
         jxx, jyy, _ = load.inertia
         for i, j in enumerate((float(jyy), float(jxx), 0.5 * float(jxx + jyy))):
             s[_S_STIFF + i] = float(load.mass) * g * h / j if h > 0 else 0.0
+        s[_S_JXX], s[_S_JYY] = float(jxx), float(jyy)
         s[_S_NPLAN], s[_S_END] = rows, plan.end
         s[_S_TARGET : _S_TARGET + 3] = target
         if s[_S_NOISY]:

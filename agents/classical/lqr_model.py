@@ -29,6 +29,7 @@ tip acceleration, so the feedback only acts on deviations from it.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Sequence
@@ -37,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 
 from crane_env import CraneParams, LoadParams
 from crane_env.envs.time_bound import point_time_bound
@@ -46,7 +48,11 @@ from .shaping import pendulum_period
 
 __all__ = [
     "DEFAULT_WEIGHTS",
+    "FAST_CLOCK",
+    "LQR_PRESETS",
+    "MAX_CLOCK_RATE",
     "STORM_WEIGHTS",
+    "LQRConfig",
     "LQRWeights",
     "ReferencePlan",
     "ReferenceSample",
@@ -98,6 +104,140 @@ DEFAULT_WEIGHTS = LQRWeights()
 STORM_WEIGHTS = LQRWeights(c=0.05, u=0.6)
 
 
+# --- the controller's settings ---------------------------------------------------------------
+#: The fastest the reference may run (:attr:`~agents.classical.lqr.LQRAgent.clock_rate`): twice the plan's own pace.
+MAX_CLOCK_RATE = 2.0
+
+
+@dataclass(frozen=True)
+class LQRConfig:
+    """The settings of :class:`~agents.classical.lqr.LQRAgent`, validated (a bad field raises ValueError naming it).
+
+    The presets :data:`LQR_PRESETS` are the shipped designs; a study varies one with
+    ``dataclasses.replace(LQR_PRESETS["lqr"], field=value)``.
+
+    Attributes:
+        crane: the crane's nominal parameters (:class:`~crane_env.CraneParams`).
+        weights: the LQR weights (:class:`LQRWeights`) in light wind.
+        storm_weights: the weights in strong wind (None: ``weights`` always).
+        storm_schedule: the mean drag per mass on the load (m/s², ``(lo, hi)``, ``0 ≤ lo < hi``) below
+            which ``weights`` and above which ``storm_weights`` apply (interpolated between): the
+            schedule on load mass, area and wind.
+        mean_wind_time_constant: low-pass of the anemometer for the schedule's mean wind (s, ≥ 0).
+        wind_time_constant: low-pass of the anemometer before the feed-forward (s, ≥ 0; 0: none).
+        null_gain: pull of the telescope/luff redundancy toward the reference pose (1/s, ≥ 0).
+        height_gain: winch feedback on C's height error (1/s, ≥ 0).
+        integral_limit: anti-windup bound of ∫c (m·s, > 0).
+        speed_margin, accel_margin: fractions of the drive limits the reference uses (-, in (0, 1]).
+        rope_sigma: the rope-angle sensor's σ the noisy-track filter assumes (rad, > 0).
+        process_noise: the filter's process noise per period on ȧ, ė (m/s) and d (m/s²) (each ≥ 0).
+        sensor_delay_steps, dead_time_steps: the rope sensor's latency and the drives' dead time
+            the noisy-track filter assumes (control periods, integers ≥ 0).
+        per_axis: the box's rocking inertia per world axis (start heading) rather than one mean.
+        heading_filter: on the noisy track (which does not observe the box's axes), run the filter
+            under two headings of the box, its start heading and a quarter turn from it (the
+            rocking inertias of the world axes swapped), and use the likelier
+            (:attr:`~agents.classical.lqr.LQRAgent.quarter_turn`); False: the start heading throughout. Only with ``per_axis``.
+        heading_memory: the time constant (s, > 0) of the two headings' innovation log-likelihoods.
+        heading_margin: how much likelier (log-likelihood, -, > 0) the other heading must be to
+            switch to it (hysteresis).
+        rocking: the bound (m/s, > 0) on the box's rocking rate ė in the double pendulum's LQR
+            (Bryson's rule, the weight ``1/rocking²``), which acts on the full state (``a``, ``e`` and
+            their rates: from ``body_z`` and ``omega`` where observed, from the filter on the noisy
+            track). None: the slow-mode design on ``s = a + e`` (``lqr_pendulum``). A load without
+            an attachment offset cannot rock and always gets the slow-mode design.
+        clock_rate: how fast the reference plan runs (reference steps per control step, -, in
+            (0, :data:`MAX_CLOCK_RATE`]): 1 in real time (the shipped design); see
+            :attr:`~agents.classical.lqr.LQRAgent.clock_rate`.
+    """
+
+    crane: CraneParams = dataclasses.field(default_factory=CraneParams)
+    weights: LQRWeights = DEFAULT_WEIGHTS
+    storm_weights: LQRWeights | None = STORM_WEIGHTS
+    storm_schedule: tuple[float, float] = (0.05, 0.25)
+    mean_wind_time_constant: float = 10.0
+    wind_time_constant: float = 0.0
+    null_gain: float = 0.3
+    height_gain: float = 0.6
+    integral_limit: float = 1.0
+    speed_margin: float = 0.9
+    accel_margin: float = 0.8
+    rope_sigma: float = math.radians(0.2)
+    process_noise: tuple[float, float, float] = (0.01, 0.01, 0.05)
+    sensor_delay_steps: int = 1
+    dead_time_steps: int = 1
+    per_axis: bool = True
+    heading_filter: bool = True
+    heading_memory: float = 3.3
+    heading_margin: float = 2.0
+    rocking: float | None = 0.1
+    clock_rate: float = 1.0
+
+    def __post_init__(self) -> None:
+        def finite(name: str, value: object, low: float, strict: bool, high: float = math.inf) -> None:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            ok = ok and (value > low if strict else value >= low) and value <= high  # type: ignore[operator]
+            if not ok:
+                bound = f"> {low:g}" if strict else f">= {low:g}"
+                raise ValueError(f"{name}: expected a finite number {bound}, <= {high:g}, got {value!r}")
+
+        if not isinstance(self.crane, CraneParams):
+            raise ValueError(f"crane: expected CraneParams, got {self.crane!r}")
+        if not isinstance(self.weights, LQRWeights):
+            raise ValueError(f"weights: expected LQRWeights, got {self.weights!r}")
+        if self.storm_weights is not None and not isinstance(self.storm_weights, LQRWeights):
+            raise ValueError(f"storm_weights: expected None or LQRWeights, got {self.storm_weights!r}")
+        schedule = tuple(self.storm_schedule)
+        if not (
+            len(schedule) == 2
+            and all(isinstance(v, (int, float)) and math.isfinite(v) for v in schedule)
+            and 0.0 <= schedule[0] < schedule[1]
+        ):
+            raise ValueError(
+                f"storm_schedule: expected (lo, hi) with 0 <= lo < hi (m/s²), got {self.storm_schedule!r}"
+            )
+        for name in ("mean_wind_time_constant", "wind_time_constant", "null_gain", "height_gain"):
+            finite(name, getattr(self, name), 0.0, strict=False)
+        finite("integral_limit", self.integral_limit, 0.0, strict=True)
+        finite("speed_margin", self.speed_margin, 0.0, strict=True, high=1.0)
+        finite("accel_margin", self.accel_margin, 0.0, strict=True, high=1.0)
+        finite("rope_sigma", self.rope_sigma, 0.0, strict=True)
+        noise = tuple(self.process_noise)
+        if not (
+            len(noise) == 3
+            and all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in noise)
+        ):
+            raise ValueError(f"process_noise: expected three finite numbers >= 0, got {self.process_noise!r}")
+        for name in ("sensor_delay_steps", "dead_time_steps"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+                raise ValueError(f"{name}: expected an integer >= 0 (control periods), got {value!r}")
+        for name in ("per_axis", "heading_filter"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}: expected a bool, got {getattr(self, name)!r}")
+        finite("heading_memory", self.heading_memory, 0.0, strict=True)
+        finite("heading_margin", self.heading_margin, 0.0, strict=True)
+        if self.rocking is not None and not (
+            isinstance(self.rocking, (int, float)) and math.isfinite(self.rocking) and self.rocking > 0
+        ):
+            raise ValueError(f"rocking: expected None or a bound > 0 (m/s), got {self.rocking!r}")
+        finite("clock_rate", self.clock_rate, 0.0, strict=True, high=MAX_CLOCK_RATE)
+
+
+#: ``lqr_fast``'s clock rate: ``lqr``'s reference run 10 % fast (1.1 beat 1.0 and 1.2 on settle excess
+#: on selection seeds 1000-1019, ``experiments/lqr_variants.py --variants lqr,clock_1.1,clock_1.2``).
+FAST_CLOCK = 1.1
+
+#: The shipped designs by name: ``lqr`` (the double pendulum's LQR), ``lqr_pendulum`` (the slow
+#: pendulum mode's LQR, the design before 2026-12-16) and ``lqr_fast`` (``lqr`` at clock rate
+#: :data:`FAST_CLOCK`, the reference of the clock schedules).
+LQR_PRESETS: dict[str, LQRConfig] = {
+    "lqr": LQRConfig(),
+    "lqr_pendulum": LQRConfig(rocking=None),
+    "lqr_fast": LQRConfig(clock_rate=FAST_CLOCK),
+}
+
+
 @functools.lru_cache(maxsize=65536)
 def sway_omega2(rope_length: float, load: LoadParams, gravity: float = 9.81) -> float:
     """ω² (1/s²) of the equivalent pendulum: the slow mode's period, mean of the two planes (cached:
@@ -111,14 +251,22 @@ def sway_omega2(rope_length: float, load: LoadParams, gravity: float = 9.81) -> 
 
 def axis_model(omega2: float, damping: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Continuous (A (5, 5), B (5, 1)) of one axis, state ``(c, ċ, s, ṡ, I)``, input ``u`` (m/s²)."""
+    a, b = axis_matrices(omega2, damping)
+    return a, b.reshape(5, 1)
+
+
+@njit(cache=True)
+def axis_matrices(omega2: float, damping: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`axis_model`'s (A (5, 5), B (5,)), compiled: the one statement of the slow mode's plant,
+    which the LQR's kernel discretises too."""
     a = np.zeros((5, 5))
     a[0, 1] = 1.0
     a[1, 2], a[1, 1] = -omega2, -damping
     a[2, 3] = 1.0
     a[3, 2], a[3, 1] = -omega2, -damping
     a[4, 0] = 1.0
-    b = np.zeros((5, 1))
-    b[3, 0] = -1.0
+    b = np.zeros(5)
+    b[3] = -1.0
     return a, b
 
 
@@ -204,15 +352,31 @@ def observer_model(
     With ``h = 0`` the box cannot rock (``e ≡ 0``) and this is the simple pendulum. C's offset from
     the tip, the LQR's ``s``, is ``a + e``.
     """
-    length, h, g = max(float(rope_length), 1e-3), float(load.attach_height), float(gravity)
-    k = _rocking_stiffness(load, g, axis)
+    a, b = observer_matrices(
+        float(rope_length),
+        float(load.attach_height),
+        _rocking_stiffness(load, gravity, axis),
+        float(damping),
+        float(gravity),
+    )
+    return a, b.reshape(5, 1)
+
+
+@njit(cache=True)
+def observer_matrices(
+    rope_length: float, attach_height: float, stiffness: float, damping: float, gravity: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`observer_model`'s (A (5, 5), B (5,)), compiled, from the rope length ρ (m), the
+    attachment offset h (m), the rocking stiffness k = m·g·h/J (1/s²), the damping b (1/s) and g
+    (m/s²): the one statement of the observer's plant, which the LQR's kernel discretises too."""
+    length, h, g, k = max(rope_length, 1e-3), attach_height, gravity, stiffness
     a = np.zeros((5, 5))
     a[0, 1] = 1.0
-    a[1] = (-(g + k * h) / length, -damping, k, -damping, 1.0)
+    a[1, 0], a[1, 1], a[1, 2], a[1, 3], a[1, 4] = -(g + k * h) / length, -damping, k, -damping, 1.0
     a[2, 3] = 1.0
     a[3, 0], a[3, 2] = k * h / length, -k
-    b = np.zeros((5, 1))
-    b[1, 0] = 1.0
+    b = np.zeros(5)
+    b[1] = 1.0
     return a, b
 
 
@@ -243,8 +407,24 @@ def rocking_axis_model(
         ë = k·(h·a/L − e),  k = m·g·h / J
         İ = c
     """
-    length, h, g = max(float(rope_length), 1e-3), float(load.attach_height), float(gravity)
-    k = _rocking_stiffness(load, g, axis)
+    a, b = rocking_matrices(
+        float(rope_length),
+        float(load.attach_height),
+        _rocking_stiffness(load, gravity, axis),
+        float(damping),
+        float(gravity),
+    )
+    return a, b.reshape(7, 1)
+
+
+@njit(cache=True)
+def rocking_matrices(
+    rope_length: float, attach_height: float, stiffness: float, damping: float, gravity: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rocking_axis_model`'s (A (7, 7), B (7,)), compiled, from the arguments of
+    :func:`observer_matrices`: the one statement of the double pendulum's plant for the LQR, which the
+    LQR's kernel discretises too."""
+    length, h, g, k = max(rope_length, 1e-3), attach_height, gravity, stiffness
     a = np.zeros((7, 7))
     a[0, 1] = 1.0
     a[1, 1], a[1, 2] = -damping, -g / length
@@ -253,8 +433,8 @@ def rocking_axis_model(
     a[4, 5] = 1.0
     a[5, 2], a[5, 4] = k * h / length, -k
     a[6, 0] = 1.0
-    b = np.zeros((7, 1))
-    b[3, 0] = -1.0
+    b = np.zeros(7)
+    b[3] = -1.0
     return a, b
 
 

@@ -17,6 +17,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from crane_env import CraneParams, LoadParams
 
@@ -139,11 +140,24 @@ def pendulum_period(
         raise ValueError(f"gravity: must be a finite number > 0 (m/s²), got {gravity!r}")
     if plane not in ("radial", "tangential"):
         raise ValueError(f"plane: expected 'radial' or 'tangential', got {plane!r}")
-    m, L, h, g = float(load.mass), float(rope_length), float(load.attach_height), float(gravity)
+    jxx, jyy, _ = load.inertia
+    inertia = float(jyy if plane == "radial" else jxx)
+    return compound_period(
+        float(load.mass), float(rope_length), float(load.attach_height), float(gravity), inertia
+    )
+
+
+@njit(cache=True)
+def compound_period(
+    mass: float, rope_length: float, attach_height: float, gravity: float, inertia: float
+) -> float:
+    """:func:`pendulum_period` of the arguments checked, compiled so that the LQR's kernel schedules
+    on the same period: mass m (kg), rope length L (m), attachment offset h (m), gravity g (m/s²) and
+    the box's moment of inertia J (kg·m²) about the axis normal to the swing plane; the period in s."""
+    m, L, h, g = mass, rope_length, attach_height, gravity
     if h == 0.0:
         return 2.0 * math.pi * math.sqrt(L / g)
-    jxx, jyy, _ = load.inertia
-    j = float(jyy if plane == "radial" else jxx)
+    j = inertia
     m11, m12, m22 = m * L * L, m * L * h, m * h * h + j
     k11, k22 = m * g * L, m * g * h
     # det(K − λ M) = 0 with λ = ω²: a λ² − b λ + c = 0; a = det M = m L² J > 0, both roots real, > 0
