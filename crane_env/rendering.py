@@ -36,10 +36,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from .physics.params import CraneParams
+
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pygame
-
-    from .physics.params import CraneParams
 
 __all__ = [
     "BASE_SECTION_LENGTH",
@@ -338,8 +338,6 @@ def working_envelope(
     The default crane (R0 = 1 m, H0 = 2.5 m, r ≤ 20 m, ρ ≤ 25 m) gives a 23 m radius and height.
     """
     if crane is None:
-        from .physics.params import CraneParams
-
         crane = CraneParams()
     r0, h0 = crane.boom_foot_offset, crane.boom_foot_height
     r_max = crane.telescope_limits[1]
@@ -543,8 +541,6 @@ class CraneRenderer:
 
         # camera: fixed for the renderer's life, framed on the crane's working envelope
         if crane is None:
-            from .physics.params import CraneParams
-
             crane = CraneParams()
         #: The envelope the camera is framed on (:func:`working_envelope`).
         self.envelope = working_envelope(crane, radius=scene_radius, height=scene_height)

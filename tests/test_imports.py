@@ -41,27 +41,46 @@ def _resolve(target: str, modules: dict[str, Path]) -> str | None:
     return None
 
 
+def _targets(node: ast.Import | ast.ImportFrom, package: str, modules: dict[str, Path]) -> set[str]:
+    """The project modules one import statement names, relative imports resolved from ``package``."""
+    if isinstance(node, ast.Import):
+        targets = [alias.name for alias in node.names]
+    else:
+        if node.level:
+            base_parts = package.split(".")
+            base_parts = base_parts[: len(base_parts) - (node.level - 1)]
+            base = ".".join(base_parts + ([node.module] if node.module else []))
+        else:
+            base = node.module or ""
+        # `from pkg import sub` imports the submodule pkg.sub; `from mod import f` imports mod
+        targets = [f"{base}.{alias.name}" for alias in node.names]
+    return {r for r in (_resolve(t, modules) for t in targets) if r is not None}
+
+
+def _package(name: str, path: Path) -> str:
+    """The package a module's relative imports start from (a package's ``__init__``: itself)."""
+    return name if path.name == "__init__.py" else name.rpartition(".")[0]
+
+
 def imports_of(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
     """The project modules that module ``name`` (file ``path``) imports, anywhere in its body."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
-        targets: list[str] = []
-        if isinstance(node, ast.Import):
-            targets = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base_parts = package.split(".")
-                base_parts = base_parts[: len(base_parts) - (node.level - 1)]
-                base = ".".join(base_parts + ([node.module] if node.module else []))
-            else:
-                base = node.module or ""
-            # `from pkg import sub` imports the submodule pkg.sub; `from mod import f` imports mod
-            targets = [f"{base}.{alias.name}" for alias in node.names]
-        for target in targets:
-            resolved = _resolve(target, modules)
-            if resolved is not None and resolved != name:
-                found.add(resolved)
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            found |= _targets(node, _package(name, path), modules)
+    found.discard(name)
+    return found
+
+
+def in_function_imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The project modules that module ``name`` (file ``path``) imports inside a function body."""
+    found: set[str] = set()
+    for function in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(function):
+                if isinstance(node, (ast.Import, ast.ImportFrom)):
+                    found |= _targets(node, _package(name, path), modules)
+    found.discard(name)
     return found
 
 
@@ -174,3 +193,51 @@ def test_no_subpackage_init_imports_its_way_back_into_the_subpackage() -> None:
                 continue
             back = sorted(t for t in graph[module] if t.startswith(inside))
             assert not back, f"{package}/__init__.py reaches {module}, which imports {back}"
+
+
+#: The folders whose modules import the project's own modules at the top of the module only.
+TOP_IMPORT_FOLDERS = ("crane_env", "agents/classical", "agents/benchmark")
+
+#: The in-function imports of project modules those folders keep, as (module, imported module) with
+#: the reason. An entry is added only with a reason a reader can check; none is needed today.
+IN_FUNCTION_ALLOWED: dict[tuple[str, str], str] = {}
+
+
+def test_the_in_function_import_reader_finds_imports_inside_functions_only(tmp_path: Path) -> None:
+    modules = {
+        "agents.base": ROOT / "agents/base.py",
+        "agents.registry": ROOT / "agents/registry.py",
+        "crane_env.metrics": ROOT / "crane_env/metrics.py",
+    }
+    source = tmp_path / "runner.py"
+    source.write_text(
+        "from ..base import Agent\n"
+        "import numpy as np\n"
+        "def f():\n"
+        "    import json\n"
+        "    from ..registry import load_agent\n"
+        "class C:\n"
+        "    def g(self):\n"
+        "        from crane_env.metrics import aggregate\n"
+    )
+    assert in_function_imports("agents.benchmark.runner", source, modules) == {
+        "agents.registry",
+        "crane_env.metrics",
+    }
+
+
+def test_the_project_modules_are_imported_at_the_top_of_the_module() -> None:
+    """In ``crane_env/``, ``agents/classical/`` and ``agents/benchmark/`` an import of a project module
+    sits at the top of the module (one direction, visible to the import graph), unless it is in the
+    explicit :data:`IN_FUNCTION_ALLOWED`."""
+    modules = project_modules()
+    found = set()
+    for name, path in modules.items():
+        folder = path.relative_to(ROOT).as_posix()
+        if folder.startswith(tuple(f + "/" for f in TOP_IMPORT_FOLDERS)):
+            found |= {(name, target) for target in in_function_imports(name, path, modules)}
+    assert len(modules) > 40  # the packages were read
+    assert not found - set(IN_FUNCTION_ALLOWED), sorted(found - set(IN_FUNCTION_ALLOWED))
+    assert not set(IN_FUNCTION_ALLOWED) - found, "stale entries: " + repr(
+        sorted(set(IN_FUNCTION_ALLOWED) - found)
+    )

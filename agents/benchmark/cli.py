@@ -25,6 +25,10 @@ from typing import TypeVar
 
 from crane_env.envs.tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, seed_range
 
+from ..registry import load_agent
+from .plots import make_plots
+from .report import format_leaderboard, readme_problem, update_readme, write_outputs
+from .runner import run
 from .tracks import resolve_tracks
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
@@ -90,15 +94,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--out: cannot write to {args.out}: {problem}")
     if args.readme is not None and not args.readme.is_file():
         parser.error(f"--readme: no such file: {args.readme}")
-    if args.readme is not None:
-        from .report import readme_problem
-
-        if problem := readme_problem(args.readme):
-            parser.error(f"--readme: {args.readme}: {problem}")
+    if args.readme is not None and (problem := readme_problem(args.readme)):
+        parser.error(f"--readme: {args.readme}: {problem}")
     if args.figures is not None and (problem := _writable(args.figures)):
         parser.error(f"--figures: cannot write to {args.figures}: {problem}")
-    from ..registry import load_agent
-
     for name in names:  # fail now, not in a worker after minutes of episodes
         try:
             load_agent(name)
@@ -112,10 +111,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1}): {', '.join(ranges)}",
             file=sys.stderr,
         )
-
-    from .plots import make_plots
-    from .report import format_leaderboard, update_readme, write_outputs
-    from .runner import run
 
     workers = args.workers or os.cpu_count() or 1
     start = time.perf_counter()

@@ -16,11 +16,15 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+import gymnasium as gym
+
+import crane_env  # noqa: F401  (registers the tracks)
 from crane_env.envs.tracks import Track
 
 from ..base import Agent
 from ..classical.lqr import LQR_PRESETS, LQRConfig
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
+from ..registry import load_agent
 from ..rollout import EpisodeRecord, EpisodeSamples, run_episode
 from .batched import batch_agent, run_batched
 
@@ -92,10 +96,6 @@ def _run_chunk(
     batched: bool = False,
     registry: bool = False,
 ) -> list[EpisodeRecord]:
-    import gymnasium as gym
-
-    import crane_env  # noqa: F401  (registers the tracks)
-
     if batched and registry and agent_spec in BATCHED_LQR:  # the registry's preset: no Python agent needed
         config = LQR_PRESETS[BATCHED_LQR[agent_spec]]
         return run_episodes_batched(
@@ -153,8 +153,6 @@ def run(
     registry = loader is None  # the registry's LQR presets need no Python agent loaded
     agents = list(dict.fromkeys(agents))  # twice would run each episode twice into one row
     if loader is None:
-        from ..registry import load_agent
-
         loader = load_agent
     kwargs = dict(env_kwargs or {})
     n_workers = max(1, workers if workers is not None else (os.cpu_count() or 1))

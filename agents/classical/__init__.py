@@ -3,7 +3,9 @@
 * :mod:`.replay`: the paper's work cycle as actions, open loop;
 * :mod:`.shaping`: the same cycle, input-shaped (ZV, ZVD) for the current sway period;
 * :mod:`.direct`: all joints straight to the target pose at once, shaped, then a slow joint trim;
-* :mod:`.lqr` and its linear model :mod:`.lqr_model`: the gain-scheduled LQR anti-sway controller.
+* :mod:`.lqr`: the gain-scheduled LQR anti-sway controller, the compiled :mod:`.lqr_kernel` for one
+  episode; its design (settings, models, reference) :mod:`.lqr_model`, its linear algebra
+  :mod:`.lqr_linalg`.
 
 They act on the observation alone and need no training extra; the learned controllers
 (:mod:`agents.learning`) build their reference controllers here.
@@ -12,7 +14,10 @@ They act on the observation alone and need no training extra; the learned contro
 from __future__ import annotations
 
 from ..base import Agent
-from .lqr import FAST_CLOCK, LQR_PRESETS
+from .direct import DirectShapedAgent
+from .lqr import FAST_CLOCK, LQR_PRESETS, LQRAgent
+from .replay import ReplayAgent
+from .shaping import ShapedReplayAgent
 
 __all__ = ["CLASSICAL_NAMES", "FAST_CLOCK", "LQR_PRESETS", "make"]
 
@@ -37,22 +42,13 @@ def make(name: str, *, field: str = "name") -> Agent:
         ValueError: for a name that is not one of :data:`CLASSICAL_NAMES`; the message starts with
             ``field`` (the caller's name for the argument, e.g. ``reference``).
     """
-    # the other controllers are imported when asked for (the LQR is imported above for its presets)
     if name == "replay":
-        from .replay import ReplayAgent
-
         return ReplayAgent()
     if name in ("zv", "zvd"):
-        from .shaping import ShapedReplayAgent
-
         return ShapedReplayAgent(kind=name)
     if name in ("direct_zv", "direct_zvd"):
-        from .direct import DirectShapedAgent
-
         return DirectShapedAgent(kind=name.split("_")[1])
     if name in ("lqr", "classical", "lqr_pendulum", "lqr_fast"):
-        from .lqr import LQRAgent
-
         agent = LQRAgent(LQR_PRESETS["lqr" if name == "classical" else name])
         agent.name = name
         return agent

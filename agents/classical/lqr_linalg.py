@@ -224,6 +224,10 @@ def dlqr_gain(phi: np.ndarray, gamma: np.ndarray, q: np.ndarray, r: float, out: 
 
 
 #: The rocking model's state size (c, ċ, a, ȧ, e, ė, ∫c), a compile-time constant for dlqr_gain7.
+#: dlqr_gain7 is kept beside dlqr_gain because it pays: with dlqr_gain in the rocking gain the
+#: kernel's CPU per env-step rose from 40, 47, 40 µs to 56, 84, 69 µs on pick_and_place, noisy and
+#: storm for lqr (31, 40, 38 to 57, 70, 62 µs for lqr_fast; ``python benchmarks/bench_agents.py
+#: --agents lqr,lqr_fast --batched 256 --vec-steps 300``, a shared 2-core machine).
 _R = 7
 
 

@@ -4,18 +4,17 @@ from __future__ import annotations
 
 import copy
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from ..physics.failures import failure_name
+from ..physics.rotation import bryant_to_matrix
+from ..rendering import CraneRenderer, RenderFrame
 from . import contract, task
 from .episode import EnvOptions, Episode, check_seed, draw_episode
-
-if TYPE_CHECKING:
-    from ..rendering import CraneRenderer
 
 __all__ = [
     "CraneWindEnv",
@@ -48,9 +47,6 @@ def info_from_buffer(buf: np.ndarray) -> dict[str, Any]:
 
 def render_frame(buf: np.ndarray, episode: Episode, options: EnvOptions) -> Any:
     """The renderer's view of one environment, from its info buffer."""
-    from ..physics.rotation import bryant_to_matrix
-    from ..rendering import RenderFrame
-
     phi = float(buf[task.I_JOINTS])
     crane = options.crane_params
     return RenderFrame(
@@ -334,8 +330,6 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        from ..rendering import CraneRenderer
-
         if self._renderer is None:
             self._renderer = CraneRenderer(
                 render_mode=self.render_mode, fps=self.metadata["render_fps"], crane=self.options.crane_params

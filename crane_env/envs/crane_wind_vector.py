@@ -21,6 +21,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..rendering import CraneRenderer
 from . import contract, task
 from .crane_wind import CraneWindEnv, observation_space_for, render_frame
 from .episode import EnvOptions, Episode, check_seed, draw_episode
@@ -411,8 +412,6 @@ class CraneWindVectorEnv(VectorEnv):
     def render(self) -> tuple[np.ndarray, ...] | None:  # type: ignore[override]
         if self.render_mode is None:
             return None
-        from ..rendering import CraneRenderer
-
         if not self._renderers:
             crane = self.options.crane_params
             self._renderers = [

@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from .contract import unbatch_info
 from .crane_wind_vector import CraneWindVectorEnv
+from .mixture_vector import TrackMixtureVectorEnv
 from .tracks import track
 
 __all__ = ["CraneWindSB3VecEnv", "LazyInfo"]
@@ -127,8 +128,6 @@ class CraneWindSB3VecEnv(VecEnv):
     def __init__(self, num_envs: int = 1, *, env_id: str | None = None, **env_kwargs: Any) -> None:
         venv_class: type[CraneWindVectorEnv] = CraneWindVectorEnv
         if env_id == "CraneWindMixture-v0":
-            from .mixture_vector import TrackMixtureVectorEnv
-
             venv_class = TrackMixtureVectorEnv
         elif env_id is not None:
             try:
