@@ -597,6 +597,48 @@ def _rest_to_rest(d: float, v: float, a: float) -> float:
     return d / v + v / a if d * a >= v * v else 2.0 * math.sqrt(d / a)
 
 
+def _zv_delay(rho: float, load: LoadParams, gravity: float, dt: float) -> int:
+    """The ZV shaper's delay (control periods of ``dt`` s): half the sway period at rope length ``rho``."""
+    return math.floor(math.pi / math.sqrt(sway_omega2(max(rho, 1e-3), load, gravity)) / dt + 0.5)
+
+
+def _tip_path(q: np.ndarray, qd: np.ndarray, crane: CraneParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The boom tip of the joint path (q, q̇) (n, 4): its position (m, (n, 3)), velocity (m/s, (n, 3))
+    and mean horizontal acceleration over each control step (m/s², (n, 2), 0 on the last)."""
+    r0, h0, dt = crane.boom_foot_offset, crane.boom_foot_height, crane.control_period
+    tips = np.array(
+        [
+            tip_state(q[k, 0], q[k, 1], q[k, 2], qd[k, 0], qd[k, 1], qd[k, 2], 0.0, 0.0, 0.0, r0, h0)
+            for k in range(len(q))
+        ]
+    )
+    tip, tip_vel = tips[:, :3], tips[:, 3:6]
+    acc = np.zeros((len(q), 2))
+    acc[:-1] = (tip_vel[1:, :2] - tip_vel[:-1, :2]) / dt
+    return tip, tip_vel, acc
+
+
+def _reference_pendulum(
+    rope: np.ndarray, acc: np.ndarray, load: LoadParams, gravity: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The reference pendulum: the linear model's C-minus-tip offset (m, (n, 2)) and its rate (m/s),
+    from rest, driven by the tip acceleration ``acc`` (m/s², (n, 2)) held over each step of ``dt`` (s)
+    on the rope lengths ``rope`` (m, (n,)); zero on the last row."""
+    n = len(rope)
+    sway, sway_rate = np.zeros((n, 2)), np.zeros((n, 2))
+    for k in range(n - 1):  # on scalars: a loop over the rows of small numpy arrays costs more than the plan
+        w2 = sway_omega2(max(float(rope[k]), 1e-3), load, gravity)
+        w = math.sqrt(w2)
+        cw, sw = math.cos(w * dt), math.sin(w * dt)
+        a_s, a_v, a_u = sw / w, (1.0 - cw) / w2, -w * sw
+        for axis in range(2):
+            x, xd, u = float(sway[k, axis]), float(sway_rate[k, axis]), -float(acc[k, axis])
+            sway[k + 1, axis] = cw * x + a_s * xd + a_v * u
+            sway_rate[k + 1, axis] = a_u * x + cw * xd + a_s * u
+    sway[-1] = sway_rate[-1] = 0.0
+    return sway, sway_rate
+
+
 def plan_reference(
     start: Sequence[float] | np.ndarray,
     target: Sequence[float] | np.ndarray,
@@ -626,11 +668,7 @@ def plan_reference(
     t_move = max(t_move, times[3]) if dist[3] != 0 else t_move
     n_move = math.ceil(t_move / dt) + 1
     g = crane.gravity
-
-    def delay_of(rho: float) -> int:
-        """The ZV shaper's delay (control periods): half the sway period at rope length ``rho``."""
-        return math.floor(math.pi / math.sqrt(sway_omega2(max(rho, 1e-3), load, g)) / dt + 0.5)
-
+    delay_of = functools.partial(_zv_delay, load=load, gravity=g, dt=dt)
     d_end = delay_of(pose[3])
     d_max = max(delay_of(q0[3]), d_end)
     n = n_move + d_max + 2
@@ -658,28 +696,8 @@ def plan_reference(
     q = q0 + np.vstack((np.zeros(4), np.cumsum(0.5 * (qd[1:] + qd[:-1]) * dt, axis=0)))
     q[-1] = pose
     qd[-1] = 0.0
-    r0, h0 = crane.boom_foot_offset, crane.boom_foot_height
-    tips = np.array(
-        [
-            tip_state(q[k, 0], q[k, 1], q[k, 2], qd[k, 0], qd[k, 1], qd[k, 2], 0.0, 0.0, 0.0, r0, h0)
-            for k in range(n)
-        ]
-    )
-    tip, tip_vel = tips[:, :3], tips[:, 3:6]
-    acc = np.zeros((n, 2))
-    acc[:-1] = (tip_vel[1:, :2] - tip_vel[:-1, :2]) / dt
-    # the reference pendulum: the linear model driven by the reference's tip acceleration
-    sway, sway_rate = np.zeros((n, 2)), np.zeros((n, 2))
-    for k in range(n - 1):  # on scalars: a loop over the rows of small numpy arrays costs more than the plan
-        w2 = sway_omega2(max(float(q[k, 3]), 1e-3), load, g)
-        w = math.sqrt(w2)
-        cw, sw = math.cos(w * dt), math.sin(w * dt)
-        a_s, a_v, a_u = sw / w, (1.0 - cw) / w2, -w * sw
-        for axis in range(2):
-            x, xd, u = float(sway[k, axis]), float(sway_rate[k, axis]), -float(acc[k, axis])
-            sway[k + 1, axis] = cw * x + a_s * xd + a_v * u
-            sway_rate[k + 1, axis] = a_u * x + cw * xd + a_s * u
-    sway[-1] = sway_rate[-1] = 0.0
+    tip, tip_vel, acc = _tip_path(q, qd, crane)
+    sway, sway_rate = _reference_pendulum(q[:, 3], acc, load, g, dt)
     moving = np.nonzero(np.any(np.abs(qd) > 1e-12, axis=1))[0]
     end = int(moving[-1]) + 1 if len(moving) else 0
     sway[end:] = sway_rate[end:] = 0.0
