@@ -37,6 +37,7 @@ from crane_env import CraneParams
 from crane_env.envs.contract import OBSERVATION, OBSERVATION_NO_WIND
 from crane_env.physics.actuators import plan_joint
 from crane_env.physics.kinematics import tip_state
+from crane_env.physics.layout import Field, Layout
 
 from ..base import observed_load
 from .lqr_linalg import dlqr_gain, dlqr_gain7, matmul, zero_order_hold
@@ -69,31 +70,139 @@ __all__ = [
 #: :data:`~agents.classical.lqr.LQR_PRESETS` (``classical`` is ``lqr``).
 BATCHED_PRESETS = {"lqr": "lqr", "classical": "lqr", "lqr_fast": "lqr_fast"}
 
-# --- the parameter vector ------------------------------------------------------------------------
-_P_DT, _P_G, _P_AIR, _P_R0, _P_H0, _P_WMIN = 0, 1, 2, 3, 4, 5
-_P_VMAX, _P_AMAX, _P_LO, _P_HI = 6, 10, 14, 18
-_P_NULL, _P_HEIGHT, _P_ILIM, _P_WTC, _P_MTC, _P_SIGMA = 22, 23, 24, 25, 26, 27
-_P_QN = 28  # process noise diag (5)
-_P_LS, _P_LD, _P_PERAXIS, _P_HEADING, _P_MEMORY, _P_MARGIN = 33, 34, 35, 36, 37, 38
-_P_ROCKING, _P_SLO, _P_SHI, _P_STORM = 39, 40, 41, 42
-_P_WEIGHTS = 43  # 5 levels × 6 (c, ċ, s, ṡ, I, u)
-_P_SIZE = _P_WEIGHTS + 30
+# --- the layouts of the kernel's arrays (the offsets below are derived from them) ------------------
+#: The frozen parameter vector (:func:`kernel_params`).
+PARAMS = Layout(
+    "lqr_params",
+    [
+        Field("control_period", 1, "s"),
+        Field("gravity", 1, "m/s²"),
+        Field("air_density", 1, "kg/m³"),
+        Field("boom_foot_offset", 1, "m"),
+        Field("boom_foot_height", 1, "m"),
+        Field("winch_min", 1, "m", "the winch's lower limit"),
+        Field("max_speeds", 4, "-", "per joint"),
+        Field("max_accelerations", 4, "-", "per joint"),
+        Field("limits_low", 4, "-", "per joint"),
+        Field("limits_high", 4, "-", "per joint"),
+        Field("null_gain", 1, "1/s"),
+        Field("height_gain", 1, "1/s"),
+        Field("integral_limit", 1, "m·s"),
+        Field("wind_time_constant", 1, "s"),
+        Field("mean_wind_time_constant", 1, "s"),
+        Field("rope_sigma", 1, "rad"),
+        Field("process_noise", 5, "-", "the filter's process noise, the diagonal over (a, ȧ, e, ė, d)"),
+        Field("sensor_delay_steps", 1),
+        Field("dead_time_steps", 1),
+        Field("per_axis", 1),
+        Field("heading_filter", 1),
+        Field("heading_memory", 1, "s"),
+        Field("heading_margin", 1),
+        Field("rocking", 1, "m/s", "NaN: the slow-mode design"),
+        Field("storm_low", 1, "m/s²"),
+        Field("storm_high", 1, "m/s²"),
+        Field("storm", 1, "-", "1 with storm weights"),
+        Field("weights", 30, "-", "5 levels × (c, ċ, s, ṡ, I, u)"),
+    ],
+)
+_P_DT, _P_G, _P_AIR = PARAMS.offset("control_period"), PARAMS.offset("gravity"), PARAMS.offset("air_density")
+_P_R0, _P_H0 = PARAMS.offset("boom_foot_offset"), PARAMS.offset("boom_foot_height")
+_P_WMIN = PARAMS.offset("winch_min")
+_P_VMAX, _P_AMAX = PARAMS.offset("max_speeds"), PARAMS.offset("max_accelerations")
+_P_LO, _P_HI = PARAMS.offset("limits_low"), PARAMS.offset("limits_high")
+_P_NULL, _P_HEIGHT, _P_ILIM = (
+    PARAMS.offset("null_gain"),
+    PARAMS.offset("height_gain"),
+    PARAMS.offset("integral_limit"),
+)
+_P_WTC, _P_MTC = PARAMS.offset("wind_time_constant"), PARAMS.offset("mean_wind_time_constant")
+_P_SIGMA, _P_QN = PARAMS.offset("rope_sigma"), PARAMS.offset("process_noise")
+_P_LS, _P_LD = PARAMS.offset("sensor_delay_steps"), PARAMS.offset("dead_time_steps")
+_P_PERAXIS, _P_HEADING = PARAMS.offset("per_axis"), PARAMS.offset("heading_filter")
+_P_MEMORY, _P_MARGIN = PARAMS.offset("heading_memory"), PARAMS.offset("heading_margin")
+_P_ROCKING, _P_SLO, _P_SHI = PARAMS.offset("rocking"), PARAMS.offset("storm_low"), PARAMS.offset("storm_high")
+_P_STORM, _P_WEIGHTS = PARAMS.offset("storm"), PARAMS.offset("weights")
+_P_SIZE = PARAMS.size
 
-# --- the per-controller scalar state -----------------------------------------------------------------
-_S_STARTED, _S_NOISY, _S_TAU, _S_RATE, _S_PHI = 0, 1, 2, 3, 4
-_S_INT, _S_WIND, _S_MWIND = 5, 7, 9  # (2) each
-_S_Q, _S_QD = 11, 15  # the drive model's joints and rates (4) each
-_S_K, _S_TURNED, _S_SCORE = 19, 20, 21  # commands given, heading in use, its two scores (2)
-_S_MASS, _S_LEN, _S_WID, _S_HGT, _S_ATT, _S_CD = 23, 24, 25, 26, 27, 28
-_S_STIFF = 29  # the rocking stiffness m·g·h/J along world x, y (start heading) and with the mean J (3)
-_S_NPLAN, _S_END, _S_TARGET = 32, 33, 34  # plan rows, its end step, C's target (3)
-_S_NGAIN, _S_NOBS = 37, 38  # Riccati solves and observer discretisations so far (diagnostics)
-_S_JXX, _S_JYY = 39, 40  # the box's moments of inertia about body x, y (kg·m², the slow mode's period)
-_S_SIZE = 41
+#: The per-controller scalar state (:attr:`KernelState.scalars`).
+SCALARS = Layout(
+    "lqr_scalars",
+    [
+        Field("started", 1),
+        Field("noisy", 1),
+        Field("tau", 1, "-", "the reference's clock (control steps)"),
+        Field("rate", 1, "-", "its rate"),
+        Field("phi", 1, "rad", "the unwrapped slew"),
+        Field("integral", 2, "m·s", "∫c"),
+        Field("wind", 2, "m/s", "the filtered anemometer"),
+        Field("mean_wind", 2, "m/s"),
+        Field("q", 4, "-", "the drive model's joints"),
+        Field("qd", 4, "-", "and rates"),
+        Field("commands_given", 1),
+        Field("turned", 1, "-", "the heading in use"),
+        Field("score", 2, "-", "the two headings' log-likelihoods"),
+        Field("mass", 1, "kg"),
+        Field("length", 1, "m"),
+        Field("width", 1, "m"),
+        Field("height", 1, "m"),
+        Field("attach_height", 1, "m"),
+        Field("drag_coefficient", 1),
+        Field("stiffness", 3, "1/s²", "m·g·h/J along world x, y (start heading) and with the mean J"),
+        Field("plan_rows", 1),
+        Field("plan_end", 1, "-", "the plan's end step"),
+        Field("target", 3, "m", "C's target"),
+        Field("gain_solves", 1, "-", "Riccati solves so far (diagnostics)"),
+        Field("observer_solves", 1, "-", "observer discretisations so far (diagnostics)"),
+        Field("jxx", 1, "kg·m²", "the box's inertia about body x (the slow mode's period)"),
+        Field("jyy", 1, "kg·m²", "about body y"),
+    ],
+)
+_S_STARTED, _S_NOISY, _S_TAU = SCALARS.offset("started"), SCALARS.offset("noisy"), SCALARS.offset("tau")
+_S_RATE, _S_PHI, _S_INT = SCALARS.offset("rate"), SCALARS.offset("phi"), SCALARS.offset("integral")
+_S_WIND, _S_MWIND = SCALARS.offset("wind"), SCALARS.offset("mean_wind")
+_S_Q, _S_QD = SCALARS.offset("q"), SCALARS.offset("qd")
+_S_K, _S_TURNED, _S_SCORE = (
+    SCALARS.offset("commands_given"),
+    SCALARS.offset("turned"),
+    SCALARS.offset("score"),
+)
+_S_MASS, _S_LEN, _S_WID = SCALARS.offset("mass"), SCALARS.offset("length"), SCALARS.offset("width")
+_S_HGT, _S_ATT, _S_CD = (
+    SCALARS.offset("height"),
+    SCALARS.offset("attach_height"),
+    SCALARS.offset("drag_coefficient"),
+)
+_S_STIFF, _S_NPLAN, _S_END = (
+    SCALARS.offset("stiffness"),
+    SCALARS.offset("plan_rows"),
+    SCALARS.offset("plan_end"),
+)
+_S_TARGET = SCALARS.offset("target")
+_S_NGAIN, _S_NOBS = SCALARS.offset("gain_solves"), SCALARS.offset("observer_solves")
+_S_JXX, _S_JYY = SCALARS.offset("jxx"), SCALARS.offset("jyy")
+_S_SIZE = SCALARS.size
 
-# plan columns: q (4), qd (4), tip velocity (3), tip acceleration (2), sway (2), sway rate (2), com (3)
-_C_Q, _C_QD, _C_TV, _C_ACC, _C_SW, _C_SWR, _C_COM = 0, 4, 8, 11, 13, 15, 17
-_C_SIZE = 20
+#: A row of the reference plan as the kernel reads it (:func:`plan_table`).
+PLAN_ROW = Layout(
+    "lqr_plan_row",
+    [
+        Field("q", 4),
+        Field("qd", 4),
+        Field("tip_velocity", 3, "m/s"),
+        Field("tip_acceleration", 2, "m/s²"),
+        Field("sway", 2, "m"),
+        Field("sway_rate", 2, "m/s"),
+        Field("com", 3, "m"),
+    ],
+)
+_C_Q, _C_QD, _C_TV = PLAN_ROW.offset("q"), PLAN_ROW.offset("qd"), PLAN_ROW.offset("tip_velocity")
+_C_ACC, _C_SW, _C_SWR = (
+    PLAN_ROW.offset("tip_acceleration"),
+    PLAN_ROW.offset("sway"),
+    PLAN_ROW.offset("sway_rate"),
+)
+_C_COM = PLAN_ROW.offset("com")
+_C_SIZE = PLAN_ROW.size
 
 # recorded periods: rope length, damping, tip acceleration (2), mid-period tip velocity (2), drag (2)
 _R_SIZE = 8
