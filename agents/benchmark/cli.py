@@ -24,8 +24,14 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TypeVar
 
+from crane_env.envs.tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, seed_range
+
 from ..cli_errors import CliParser, output_folder_problem
-from .tracks import EVALUATION_SEEDS, SELECTION_SEEDS, Track, resolve_tracks, seed_range
+from ..registry import ALIASES, kind_of, load_agent
+from .plots import make_plots
+from .report import format_leaderboard, readme_problem, update_readme, write_outputs
+from .runner import run
+from .tracks import resolve_tracks
 
 __all__ = ["build_parser", "main", "map_episodes", "selection_parser", "selection_seeds", "selection_tracks"]
 
@@ -87,15 +93,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--out: cannot write to {args.out}: {problem}")
     if args.readme is not None and not args.readme.is_file():
         parser.error(f"--readme: no such file: {args.readme}")
-    if args.readme is not None:
-        from .report import readme_problem
-
-        if problem := readme_problem(args.readme):
-            parser.error(f"--readme: {args.readme}: {problem}")
+    if args.readme is not None and (problem := readme_problem(args.readme)):
+        parser.error(f"--readme: {args.readme}: {problem}")
     if args.figures is not None and (problem := _writable(args.figures)):
         parser.error(f"--figures: cannot write to {args.figures}: {problem}")
-    from ..registry import ALIASES, kind_of, load_agent
-
     for old in (n for n in names if n in ALIASES):  # the old names run under their new ones
         print(
             f"note: {old!r} is now called {ALIASES[old]!r}; the old name goes in the next release",
@@ -117,10 +118,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1}): {', '.join(ranges)}",
             file=sys.stderr,
         )
-
-    from .plots import make_plots
-    from .report import format_leaderboard, update_readme, write_outputs
-    from .runner import run
 
     workers = args.workers or os.cpu_count() or 1
     start = time.perf_counter()
