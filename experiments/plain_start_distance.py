@@ -5,7 +5,7 @@ the target pose to the paper's start (the same target), scored with the strict m
 
 α = 1 is the paper move itself (the benchmark's); α = 0 starts the load at rest at the target, so the
 episode is the hold alone, against the wind. The start poses are those of
-:class:`agents.learning.start_curriculum.StartCurriculum` (``with_paper_start``); the agent is any
+:class:`agents.learning.start_curriculum.StartCurriculum` (the env's ``start_fraction``); the agent is any
 :func:`agents.load_agent` name or train.py run folder or checkpoint zip. Prints one row per α:
 strict success, median final error, median fine precision (the share of the last 10 s within
 0.05 m) and the failures. Seeds are selection seeds (1000–1999): a design tool, it never looks at
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import statistics
 import sys
+from dataclasses import replace
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,9 +25,7 @@ import numpy as np
 from agents import load_agent
 from agents.benchmark.cli import selection_parser, selection_seeds
 from agents.learning.sb3_agent import SB3Agent
-from agents.learning.start_curriculum import start_pose_at
 from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
-from crane_env.envs.episode import with_paper_start
 from crane_env.envs.tracks import track
 from crane_env.metrics import episode_metrics
 
@@ -34,9 +33,8 @@ from crane_env.metrics import episode_metrics
 def run_alpha(agent_spec: str, alpha: float, seeds: Sequence[int]) -> dict[str, object]:
     """The strict metrics of ``agent_spec`` on the paper track's episodes ``seeds`` started at ``alpha``."""
     env = CraneWindVectorEnv(len(seeds), num_threads=1, **track("CraneWind-v0").kwargs)
-    start, target_pose = env.options.paper_fixed_part[0], env.options.paper_fixed_part[1]
     if alpha < 1.0:
-        env.options = with_paper_start(env.options, start_pose_at(alpha, target_pose, start))
+        env.options = replace(env.options, start_fraction=alpha)
     agents = [SB3Agent(agent_spec) if Path(agent_spec).exists() else load_agent(agent_spec) for _ in seeds]
     obs, info = env.reset(seed=list(seeds))
     for a in agents:

@@ -1,11 +1,12 @@
-"""The training-only curriculum over the paper move's distance (issue 23 §3): the env's moved-start
-options (same target, the load at rest at the new start), the native batch's autoreset hook (used by
-autoresets only, never by reset()), and StartCurriculum's schedule, draws and train.py's ``callback`` key."""
+"""The training-only curriculum over the task's distance: the native batch's autoreset hook (used by
+autoresets only, never by reset()), and StartCurriculum's schedule, draws and train.py's ``callback``
+key. The env's start options themselves: tests/test_start_options.py."""
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +17,9 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
 
 from agents.learning import training
-from agents.learning.start_curriculum import StartCurriculum, alpha_max_at, start_pose_at
+from agents.learning.start_curriculum import StartCurriculum, alpha_max_at
 from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
-from crane_env.envs.episode import EnvOptions, with_paper_start
+from crane_env.envs.episode import EnvOptions
 from crane_env.envs.sb3 import CraneWindSB3VecEnv
 
 CURRICULUM = "agents.learning.start_curriculum.StartCurriculum"
@@ -39,56 +40,12 @@ def _run_to_autoreset(env: CraneWindVectorEnv) -> np.ndarray:
     raise AssertionError("no autoreset within an episode's steps")
 
 
-# --- the env's moved start ---------------------------------------------------------------------------
-def test_with_paper_start_keeps_the_target_and_starts_at_the_pose() -> None:
-    base = EnvOptions.create(wind_speed=(0.0, 0.0))
-    start, target_pose, target, _, bound = base.paper_fixed_part
-    halfway = start_pose_at(0.5, target_pose, start)
-    moved = with_paper_start(base, halfway)
-    m_start, m_pose, m_target, _, m_bound = moved.paper_fixed_part
-    np.testing.assert_array_equal(m_start, halfway)
-    np.testing.assert_array_equal(m_pose, target_pose)
-    np.testing.assert_array_equal(m_target, target)
-    assert 0.0 < m_bound < bound  # half the way is quicker
-    assert base.paper_fixed_part[0] is start  # the options given are unchanged
-    env = CraneWindVectorEnv(
-        1, num_threads=1, autoreset_mode=AutoresetMode.SAME_STEP, wind_speed=(0.0, 0.0), max_episode_steps=20
-    )
-    env.options = with_paper_start(env.options, target_pose)
-    obs, _ = env.reset(seed=3)
-    assert _distance(env, obs)[0] == pytest.approx(0.0, abs=1e-5)  # at rest below the target pose
-
-
-@pytest.mark.parametrize(
-    ("pose", "kwargs", "match"),
-    [
-        ((0.0, 10.0, 1.0), {}, "start_pose"),
-        ((0.0, 10.0, math.nan, 5.0), {}, "start_pose"),
-        ((0.0, 10.0, 1.0, 1000.0), {}, "start_pose"),  # beyond the winch's limit
-        ((0.0, 10.0, 1.0, 5.0), {"scenario": "pick_and_place"}, "scenario"),
-        ((0.0, 10.0, 1.0, 5.0), {"randomize_load": True}, "scenario"),
-    ],
-)
-def test_with_paper_start_refuses(pose: tuple, kwargs: dict, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
-        with_paper_start(EnvOptions.create(**kwargs), pose)
-
-
-def test_with_paper_start_refuses_a_load_in_the_ground() -> None:
-    base = EnvOptions.create()
-    low = np.array(base.crane_params.start_pose, dtype=float)
-    low[3] = base.crane_params.limits[3, 1]  # the longest rope from the paper's start
-    with pytest.raises(ValueError, match="ground"):
-        with_paper_start(base, low)
-
-
 # --- the autoreset hook ------------------------------------------------------------------------------
 def test_the_autoreset_hook_draws_the_next_episodes_and_reset_ignores_it() -> None:
     env = CraneWindVectorEnv(
         3, num_threads=1, autoreset_mode=AutoresetMode.SAME_STEP, wind_speed=(0.0, 0.0), max_episode_steps=20
     )
-    target_pose = env.options.paper_fixed_part[1]
-    at_target = with_paper_start(env.options, target_pose)
+    at_target = replace(env.options, start_fraction=0.0)
     asked: list[int] = []
 
     def hook(i: int) -> EnvOptions | None:
@@ -133,11 +90,26 @@ def test_curriculum_refuses_bad_arguments(kwargs: dict) -> None:
         StartCurriculum(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [{"env_id": "CraneWindMixture-v0"}, {"scenario": "pick_and_place"}])
-def test_curriculum_binds_to_the_paper_track_only(kwargs: dict) -> None:
+@pytest.mark.parametrize(
+    "kwargs", [{"env_id": "CraneWindMixture-v0"}, {"start_pose": (0.0, 10.0, 1.0, 5.0)}]
+)
+def test_curriculum_refuses_a_mixture_or_a_fixed_start(kwargs: dict) -> None:
     venv = CraneWindSB3VecEnv(num_envs=2, num_threads=1, **kwargs)
     with pytest.raises(ValueError, match="StartCurriculum"):
         StartCurriculum().bind(venv.venv)
+
+
+def test_curriculum_runs_on_a_random_track() -> None:
+    """On pick_and_place the line runs from each episode's own target pose to its own drawn start: at
+    α_max 0 every autoreset starts at rest at the target."""
+    venv = CraneWindSB3VecEnv(num_envs=2, num_threads=1, scenario="pick_and_place", max_episode_steps=5)
+    near = StartCurriculum(start=0.0, task_share=0.0, levels=4, seed=1)
+    near.bind(venv.venv)
+    venv.seed(7)
+    venv.reset()
+    for _ in range(5):
+        obs, *_ = venv.step(np.zeros((2, 4)))
+    np.testing.assert_allclose(_distance(venv.venv, obs), 0.0, atol=1e-5)
 
 
 def test_curriculum_draws_the_line_and_the_task_share() -> None:
@@ -148,6 +120,7 @@ def test_curriculum_draws_the_line_and_the_task_share() -> None:
     target_pose = venv.venv.options.paper_fixed_part[1]
     drawn = [near.draw(0) for _ in range(20)]
     for options in drawn:  # α_max 0: every episode starts at the target pose
+        assert options.start_fraction == 0.0
         np.testing.assert_array_equal(options.paper_fixed_part[0], target_pose)
     paper = venv.venv.options
     always = StartCurriculum(start=0.0, task_share=1.0, seed=1)

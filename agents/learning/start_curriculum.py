@@ -1,14 +1,15 @@
-"""A training-only curriculum over the task distance on the paper track: episodes start on the line
-from the target pose to the paper's start pose, near the target at first, then further out.
+"""A training-only curriculum over the task distance: episodes start on the line from the target pose
+to the track's own start pose, near the target at first, then further out.
 
 The paper move starts 15 m from its target, and a plain policy that has never held the load at the
 target must find it by exploring from 15 m away. Here each training episode's start pose is
 
-    q0(α) = q* + α · (q_paper − q*)
+    q0(α) = q* + α · (q_start − q*)
 
-(joint space: slew, telescope, luff, winch; q* the target pose, q_paper the paper's start pose), the
+(joint space: slew, telescope, luff, winch; q* the episode's target pose, q_start the start pose the
+track draws), the env's ``start_fraction`` option (:func:`crane_env.envs.episode.moved_start`), the
 load hanging at rest below the boom tip as at every start. α is drawn per episode, per
-sub-environment: with probability ``task_share`` α = 1 (the paper move itself, so the real task is
+sub-environment: with probability ``task_share`` α = 1 (the track's task itself, so the real task is
 always in the batch), else uniform on [0, α_max], where α_max grows linearly from ``start`` at
 ``begin`` to 1 at ``finish`` (fractions of the run: its steps, or the wall-time budget of
 ``--max-minutes`` if that is further along, as :class:`~agents.learning.log_std_schedule.LogStdSchedule`).
@@ -18,7 +19,9 @@ Training only: it sets the training batch's
 :attr:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv.autoreset_options` hook, which draws the
 sub-environments' next episodes at their autoresets. The target, the wind, the reward and the
 episode length are the env's own; the evaluation env (train.py's best-model selection) and the
-benchmark run the paper move unchanged. rl-zoo3's ``callback`` key of a YAML block names it::
+benchmark run the track's task unchanged. The staged curriculum of the plain policies (every episode
+at the target until 15 % of the run, the track's start reached at 70 %, 10 % of the episodes the task
+throughout) is ``{start: 0.0, begin: 0.15, finish: 0.7, task_share: 0.1}``. rl-zoo3's ``callback`` key of a YAML block names it::
 
     callback:
       - agents.learning.start_curriculum.StartCurriculum: {start: 0.1, begin: 0.0, finish: 0.6, task_share: 0.25}
@@ -28,12 +31,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-__all__ = ["StartCurriculum", "alpha_max_at", "start_pose_at"]
+from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
+from crane_env.envs.mixture_vector import TrackMixtureVectorEnv
+
+__all__ = ["StartCurriculum", "alpha_max_at"]
 
 
 def alpha_max_at(progress: float, start: float, begin: float, finish: float) -> float:
@@ -44,13 +51,6 @@ def alpha_max_at(progress: float, start: float, begin: float, finish: float) -> 
     if progress >= finish:
         return 1.0
     return start + (1.0 - start) * (progress - begin) / (finish - begin)
-
-
-def start_pose_at(alpha: float, target_pose: np.ndarray, paper_start: np.ndarray) -> np.ndarray:
-    """The start pose (φ rad, r m, θ rad, ρ m) a fraction ``alpha`` (0: the target pose, 1: the
-    paper's start pose) of the way from the target pose to the paper's start, joint by joint."""
-    target_pose = np.asarray(target_pose, dtype=float)
-    return target_pose + float(alpha) * (np.asarray(paper_start, dtype=float) - target_pose)
 
 
 def _fraction(value: Any, name: str, low: float = 0.0, high: float = 1.0) -> float:
@@ -68,7 +68,7 @@ class StartCurriculum(BaseCallback):
         start: α_max at the beginning (0–1; 0 starts every non-task episode at the target).
         begin, finish: where α_max starts growing and where it reaches 1, as fractions of the run
             (0 <= begin < finish <= 1).
-        task_share: the probability (0–1) that an episode is the paper move itself (α = 1).
+        task_share: the probability (0–1) that an episode is the track's task itself (α = 1).
         levels: the grid of α (an integer >= 1: α in {0, 1/levels, ..., 1}).
         seed: the seed of the curriculum's own draws (so a run's sequence of start poses repeats).
 
@@ -109,38 +109,18 @@ class StartCurriculum(BaseCallback):
 
     # --- the episode draw --------------------------------------------------------------------------
     def bind(self, native: Any) -> None:
-        """Build one EnvOptions per level from the native batch ``native`` (a paper-track
+        """Build one EnvOptions per level from the native batch ``native`` (a track's
         :class:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv`) and set its autoreset hook."""
-        from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
-        from crane_env.envs.mixture_vector import TrackMixtureVectorEnv
-
         if not isinstance(native, CraneWindVectorEnv) or isinstance(native, TrackMixtureVectorEnv):
             raise ValueError(
                 f"StartCurriculum: needs a track's native batch (CraneWindSB3VecEnv over CraneWindVectorEnv), "
                 f"got {type(native).__name__}"
             )
         base = native.options
-        if base.scenario != "paper" or base.randomize_load:
-            raise ValueError(
-                "StartCurriculum: the paper scenario with its fixed load only (the start line runs from "
-                f"the paper's start pose to its target), got scenario {base.scenario!r}, "
-                f"randomize_load {base.randomize_load}"
-            )
-        from crane_env.envs.episode import with_paper_start
-
-        paper_start = np.asarray(base.crane_params.start_pose, dtype=float)
-        target_pose = np.asarray(base.paper_fixed_part[1], dtype=float)
-        options = []
-        for k in range(self.levels):
-            pose = start_pose_at(k / self.levels, target_pose, paper_start)
-            try:
-                options.append(with_paper_start(base, pose))
-            except ValueError as err:
-                raise ValueError(
-                    f"StartCurriculum: the start pose at α = {k / self.levels:g}: {err}"
-                ) from None
-        options.append(base)  # α = 1 is the paper move itself
-        self._options = options
+        if base.start_pose is not None:
+            raise ValueError(f"StartCurriculum: the batch already starts at start_pose={base.start_pose}")
+        # α = 1 is the track's own task (the options themselves, so its episodes are the env's bits)
+        self._options = [replace(base, start_fraction=k / self.levels) for k in range(self.levels)] + [base]
         native.autoreset_options = self.draw
 
     def draw(self, index: int) -> Any:

@@ -377,6 +377,9 @@ CONFIG = Layout(
         Field("anemometer_sigma", 1, "m/s", "anemometer noise"),
         Field("anemometer_window", 1, "-", "anemometer moving-average window in periods"),
         Field("dead_time", 1, "-", "actuator dead time in periods"),
+        Field(
+            "action_curve", 1, "-", "the command's curve of the action (crane_env.envs.task.ACTION_CURVES)"
+        ),
         Field("obs_low", OBSERVATION.size, "-", "observation bounds (the full observation)"),
         Field("obs_high", OBSERVATION.size, "-", "observation bounds (the full observation)"),
     ],
@@ -389,6 +392,7 @@ SCRATCH = Layout(
         Field("aux", AUX_SIZE, "-", "right-hand-side outputs (crane_env.physics.dynamics.AUX)"),
         Field("qdd", 4, "-", "joint accelerations of the period"),
         Field("applied", 4, "-", "the commands the drives follow this period (after the dead time)"),
+        Field("commands", 4, "-", "this step's commands: the action through its curve"),
         Field("readings", 4, "-", "encoder readings of this measurement"),
         Field("t_reached", 1, "s", "how far into the period the integrator got (a failure stops it early)"),
         Field("period_start", STATE_SIZE + 8, "-", "the load's state and the joints at the period's start"),

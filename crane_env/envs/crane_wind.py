@@ -229,9 +229,22 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``reward_weights``: override terms of the reward (keys ``position``, ``precision``,
       ``precision_scale``, ``sway``, ``sway_rate``, ``action_change``, ``failure``); ``wind``: a :class:`~crane_env.physics.wind.WindParams` template (length
       scales, gust rate and size, height profile); ``max_episode_steps`` (900); ``substeps`` (1: Dormand–Prince 5 steps per control period).
+    * ``action_curve``: the command the drives follow for an action a (clipped to [−1, 1]):
+      ``"linear"`` (the default: a) or ``"cubic"`` (a³, fine resolution near standing still, for
+      learning: a hold needs commands within about 0.001 of zero). The previous action observed and
+      the action-change term are of the command, so a curved env is exactly the linear env driven
+      by an agent that applies the curve itself (:func:`crane_env.envs.task.curve_commands`).
+    * ``start_pose``: (φ rad, r m, θ rad, ρ m), the episode's start instead of the scenario's, the
+      load at rest below the tip; the target, the wind and the load are drawn as usual and T* is the
+      new start's. ``start_fraction`` α ∈ [0, 1]: the start α of the way from the episode's target
+      pose to the scenario's own start, joint by joint (0: at rest at the target, the hold; 1: the
+      task itself), on every scenario, for curricula (:func:`crane_env.envs.episode.moved_start`).
+      A pose outside the joint limits, or hanging the box (the tallest a random load can be) into
+      the ground, is refused with ``ValueError`` naming ``start_pose``.
 
     ``reset(seed=..., options=...)``: ``options`` may override ``scenario``, ``wind_speed``,
-    ``wind_direction``, ``turbulence_intensity`` and ``gusts`` for that episode.
+    ``wind_direction``, ``turbulence_intensity``, ``gusts``, ``start_pose`` and ``start_fraction``
+    for that episode. A refused option changes nothing (the generator does not move).
 
     ## Version History
 

@@ -33,8 +33,8 @@ __all__ = [
     "Episode",
     "check_seed",
     "draw_episode",
+    "moved_start",
     "paper_end_pose",
-    "with_paper_start",
 ]
 
 SCENARIOS = ("paper", "pick_and_place")
@@ -60,7 +60,15 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
 }
 
 #: Options that ``reset(options=...)`` may override for one episode.
-RESET_OPTIONS = ("scenario", "wind_speed", "wind_direction", "turbulence_intensity", "gusts")
+RESET_OPTIONS = (
+    "scenario",
+    "wind_speed",
+    "wind_direction",
+    "turbulence_intensity",
+    "gusts",
+    "start_pose",
+    "start_fraction",
+)
 
 # random scenario: joint ranges for start and target poses, and the clearance of the box above ground
 _RANDOM_R = (8.0, 20.0)
@@ -137,6 +145,11 @@ class EnvOptions:
     wind: WindParams | None = None  # template: length scales, gusts' rate and shape, height profile
     substeps: int = 1  # fixed Dormand–Prince 5 steps per control period
     sensors: SensorParams | str | None = None  # None: the true state; "realistic": docs/model.md §9's sensors
+    action_curve: str = "linear"  # the command the drives follow: "linear" a, "cubic" a³ (task.ACTION_CURVES)
+    start_pose: tuple[float, float, float, float] | None = (
+        None  # (φ rad, r m, θ rad, ρ m); None: the scenario's
+    )
+    start_fraction: float | None = None  # 0: start at the target pose, 1: the scenario's start; None: 1
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -153,6 +166,7 @@ class EnvOptions:
             )
         put("turbulence_intensity", ti)
         put("effective_area", _choice(self.effective_area, "effective_area", AREA_MODES))
+        put("action_curve", _choice(self.action_curve, "action_curve", task.ACTION_CURVES))
         for name in ("gusts", "relative_wind", "randomize_load", "observe_wind"):
             value = getattr(self, name)
             if not isinstance(value, (bool, np.bool_)):
@@ -190,6 +204,42 @@ class EnvOptions:
         put("wind", replace(wind, **{key: getattr(default, key) for key in _WIND_OWNED}))
         if self.scenario == "paper" and not self.randomize_load:
             _check_paper_clearance(self.crane_params, self.load_params)
+        self._check_start()
+
+    def _check_start(self) -> None:
+        """Validate and normalise ``start_pose`` and ``start_fraction`` (module docstring of the env)."""
+        if self.start_pose is not None and self.start_fraction is not None:
+            raise ValueError(
+                f"start_pose: give start_pose or start_fraction, not both (got {self.start_pose!r} "
+                f"and {self.start_fraction!r})"
+            )
+        if self.start_fraction is not None:
+            alpha = _real(self.start_fraction, "start_fraction")
+            if not 0.0 <= alpha <= 1.0:
+                raise ValueError(f"start_fraction: expected a number in [0, 1], got {self.start_fraction!r}")
+            object.__setattr__(self, "start_fraction", alpha)
+        if self.start_pose is None:
+            return
+        try:
+            pose = np.array(self.start_pose, dtype=float)
+        except (TypeError, ValueError):
+            pose = np.zeros(0)
+        if pose.shape != (4,) or not np.all(np.isfinite(pose)):
+            raise ValueError(
+                f"start_pose: expected four finite numbers (φ, r, θ, ρ), got {self.start_pose!r}"
+            )
+        crane = self.crane_params
+        lim = crane.limits
+        if np.any(pose < lim[:, 0]) or np.any(pose > lim[:, 1]):
+            raise ValueError(f"start_pose: {pose.tolist()} lies outside the joint limits {lim.tolist()}")
+        # the tallest box the episodes can draw, so that no episode's reset can fail on it
+        height = LOAD_RANGES["height"][1] if self.randomize_load else self.load_params.height
+        attach = height / 2 if self.randomize_load else self.load_params.attach_height
+        tip_z = float(tip_position(pose, crane.boom_foot_offset, crane.boom_foot_height)[2])
+        bottom = tip_z - pose[3] - attach - height / 2
+        if bottom <= 0.0:
+            raise ValueError(f"start_pose: {pose.tolist()} hangs the box {-bottom:.2f} m into the ground")
+        object.__setattr__(self, "start_pose", tuple(float(x) for x in pose))
 
     @classmethod
     def create(cls, **kwargs: Any) -> EnvOptions:
@@ -293,6 +343,7 @@ class EnvOptions:
             put("anemometer_sigma", sensors.anemometer_sigma)
             put("anemometer_window", window)
             put("dead_time", dead)
+        put("action_curve", task.ACTION_CURVES.index(self.action_curve))
         low, high = contract.observation_bounds(crane)
         put("obs_low", low)
         put("obs_high", high)
@@ -485,50 +536,39 @@ def _fixed_part(
     """(start pose, target pose, target, kernel episode array, T*) of the paper scenario: the same
     every episode unless the load is drawn, so the environments compute it once per options."""
     crane = options.crane_params
-    start = np.asarray(crane.start_pose, dtype=float)
     target_pose = np.array(paper_end_pose(crane), dtype=float)
+    start = moved_start(options, np.asarray(crane.start_pose, dtype=float), target_pose, load)
     target = _hanging_com(target_pose, crane, load)
     bound = point_time_bound(start, target, crane, load).time
     model = pack_model(load, crane, relative_wind=options.relative_wind)
     return start, target_pose, target, _episode_array(model, target, target_pose, bound), bound
 
 
-def with_paper_start(options: EnvOptions, start_pose: Any) -> EnvOptions:
-    """A copy of ``options`` (the paper scenario with its fixed load) whose episodes start at
-    ``start_pose`` (φ rad, r m, θ rad, ρ m; the load hanging at rest below the tip) instead of the
-    crane's start pose, with the same target and target pose; T* is that of the new start. The other
-    fields, the wind draws and the reward are the options' own. For training curricula
-    (:class:`agents.learning.start_curriculum.StartCurriculum`); the registered tracks never use it.
-    ValueError naming ``start_pose`` for a pose that is not four finite numbers within the joint
-    limits or hangs the box at or below the ground, or naming ``scenario`` for other options."""
-    if options.scenario != "paper" or options.randomize_load:
-        raise ValueError(
-            f"scenario: a moved start needs the paper scenario with its fixed load, got {options.scenario!r} "
-            f"with randomize_load={options.randomize_load}"
-        )
-    pose = np.array(start_pose, dtype=float)
-    if pose.shape != (4,) or not np.all(np.isfinite(pose)):
-        raise ValueError(f"start_pose: expected four finite numbers (φ, r, θ, ρ), got {start_pose!r}")
-    crane, load = options.crane_params, options.load_params
-    lim = crane.limits
-    if np.any(pose < lim[:, 0]) or np.any(pose > lim[:, 1]):
-        raise ValueError(f"start_pose: {pose.tolist()} lies outside the joint limits {lim.tolist()}")
-    bottom = float(_hanging_com(pose, crane, load)[2]) - load.height / 2
-    if bottom <= 0.0:
-        raise ValueError(f"start_pose: {pose.tolist()} hangs the box {-bottom:.2f} m into the ground")
-    _, target_pose, target, _, _ = options.paper_fixed_part
-    bound = point_time_bound(pose, target, crane, load).time
-    model = pack_model(load, crane, relative_wind=options.relative_wind)
-    out = replace(options)
-    # the cached property, filled in: draw_episode reads the paper scenario's start from it
-    out.__dict__["paper_fixed_part"] = (
-        pose,
-        target_pose,
-        target,
-        _episode_array(model, target, target_pose, bound),
-        bound,
-    )
-    return out
+def moved_start(
+    options: EnvOptions, drawn_start: np.ndarray, target_pose: np.ndarray, load: LoadParams
+) -> np.ndarray:
+    """The episode's start pose (φ rad, r m, θ rad, ρ m): ``start_pose`` if given; else ``start_fraction``
+    α of the way from the target pose to the scenario's own start ``drawn_start``, joint by joint
+    (q* + α·(q0 − q*), in joint space, so α = 1 is the scenario's own start); else ``drawn_start``.
+
+    On the line the box can hang lower than at either end (the tip's height is not linear in the
+    joints): there the rope is shortened until the box is as far above the ground as at the lower end.
+    """
+    if options.start_pose is not None:
+        return np.array(options.start_pose, dtype=float)
+    if options.start_fraction is None or options.start_fraction == 1.0:
+        return drawn_start
+    crane = options.crane_params
+    pose = target_pose + options.start_fraction * (np.asarray(drawn_start, dtype=float) - target_pose)
+
+    def bottom(p: np.ndarray) -> float:
+        return float(_hanging_com(p, crane, load)[2]) - load.height / 2
+
+    lowest = min(bottom(target_pose), bottom(np.asarray(drawn_start, dtype=float)))
+    dip = lowest - bottom(pose)
+    if dip > 0.0:
+        pose[3] -= dip
+    return pose
 
 
 def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
@@ -550,6 +590,9 @@ def draw_episode(rng: np.random.Generator, options: EnvOptions) -> Episode:
         start, target_pose, target, template, bound = fixed_part
     else:
         start, target_pose, target, bound = _pick_and_place(rng, crane, load)
+        if options.start_pose is not None or options.start_fraction is not None:
+            start = moved_start(options, start, target_pose, load)
+            bound = point_time_bound(start, target, crane, load).time
     lo, hi = options.speed_range
     speed = lo + (hi - lo) * u[5]
     direction = 2 * math.pi * u[6] if options.wind_direction is None else float(options.wind_direction)

@@ -131,6 +131,7 @@ C_ROPE_DELAY = CONFIG.offset("rope_delay")
 C_SIG_ANEMO = CONFIG.offset("anemometer_sigma")
 C_ANEMO_WINDOW = CONFIG.offset("anemometer_window")
 C_DEAD_TIME = CONFIG.offset("dead_time")
+C_ACTION_CURVE = CONFIG.offset("action_curve")
 C_OBS_LOW = CONFIG.offset("obs_low")
 C_OBS_HIGH = CONFIG.offset("obs_high")
 CONFIG_LEN = CONFIG.size
@@ -185,6 +186,12 @@ OBS_DIM = OBSERVATION.size
 
 BAD_ACTION = -1  # step_one's code for a non-finite action (nothing was changed)
 
+#: The action's curves, by their code in ``config``: the normalised command the drives follow is
+#: ``curve(clip(a, -1, 1))``. ``"cubic"`` (v = a³) gives a policy fine resolution near standing still:
+#: a hold needs commands within about 0.001 of zero, which a = 0.1 meets.
+ACTION_CURVES = ("linear", "cubic")
+CURVE_LINEAR, CURVE_CUBIC = 0, 1
+
 # random streams of an episode: the wind's two, then the sensors' noise
 STREAM_SENSORS = N_WIND_STREAMS
 N_STREAMS = N_WIND_STREAMS + 1
@@ -195,6 +202,7 @@ _K = SCRATCH.offset("stages")
 _AUX = SCRATCH.offset("aux")
 _QDD = SCRATCH.offset("qdd")
 _APPLIED = SCRATCH.offset("applied")
+_COMMANDS = SCRATCH.offset("commands")
 _READINGS = SCRATCH.offset("readings")
 _T_REACHED = SCRATCH.offset("t_reached")
 _START = SCRATCH.offset("period_start")
@@ -472,6 +480,17 @@ def reset_batch(
 
 
 @njit(cache=True, error_model="numpy")
+def curve_commands(action: np.ndarray, curve: int, out: np.ndarray) -> None:
+    """The normalised commands (-) of ``action`` (its last axis the four joints; clipped to [−1, 1])
+    through the curve with code ``curve`` (:data:`ACTION_CURVES`), into ``out`` of the same shape.
+    The one statement of the curves: the env's step and an agent trained on a curve both use it."""
+    flat, dest = action.reshape(-1), out.reshape(-1)
+    for i in range(flat.shape[0]):
+        a = min(1.0, max(-1.0, flat[i]))
+        dest[i] = a * a * a if curve == CURVE_CUBIC else a
+
+
+@njit(cache=True, error_model="numpy")
 def step_one(
     state: np.ndarray,
     episode: np.ndarray,
@@ -526,13 +545,17 @@ def step_one(
     wind_load = scratch[_WIND : _WIND + 3]
     dt = config[C_DT]
     step = int(state[S_STEP])
-    applied = action  # the drives follow the command at once, unless there is dead time
+    commands = action  # linear: the action is the command (plan_joint clips it)
+    if int(config[C_ACTION_CURVE]) != CURVE_LINEAR:
+        commands = scratch[_COMMANDS : _COMMANDS + 4]
+        curve_commands(action, int(config[C_ACTION_CURVE]), commands)
+    applied = commands  # the drives follow the command at once, unless there is dead time
     dead = int(config[C_DEAD_TIME])
     if dead > 0:  # the drives follow the command given `dead` periods ago (sensors track)
         applied = scratch[_APPLIED : _APPLIED + 4]
         now, then = step % _ROPE_RING, (step - dead) % _ROPE_RING
         for i in range(4):
-            state[S_CMD_HIST + 4 * now + i] = min(1.0, max(-1.0, action[i]))
+            state[S_CMD_HIST + 4 * now + i] = min(1.0, max(-1.0, commands[i]))
             applied[i] = state[S_CMD_HIST + 4 * then + i]
 
     for i in range(4):  # scalars: no arrays cross the call in the hot path
@@ -623,8 +646,8 @@ def step_one(
     cz = sx * dsy - sy * dsx
     swing_rate = math.sqrt(cx * cx + cy * cy + cz * cz) / (q[3] * q[3])
     change = 0.0
-    for i in range(4):
-        a = min(1.0, max(-1.0, action[i]))
+    for i in range(4):  # the commands, so that a curve is the same as an agent applying it itself
+        a = min(1.0, max(-1.0, commands[i]))
         d = a - state[S_PREV_ACTION + i]
         change += d * d
         state[S_PREV_ACTION + i] = a
