@@ -31,6 +31,7 @@ TRAINED_NAMES = ("ppo", "sac", "ppo_plain")
 def load_agent(name_or_path: str | Path) -> Agent:
     """An agent by name, or a trained model saved by ``train.py`` by path.
 
+    * ``"zero"``: zero commands (the crane does nothing), the baseline;
     * ``"replay"``: the paper's work cycle as actions, open loop;
     * ``"zv"``, ``"zvd"``: the same cycle, every joint command input-shaped for the current sway period;
     * ``"direct_zv"``, ``"direct_zvd"``: all joints straight to the target pose at once, shaped, then a

@@ -36,6 +36,7 @@ from ..classical.lqr import LQRAgent
 from ..classical.lqr_kernel import BatchedLQR
 from ..classical.replay import ReplayAgent
 from ..classical.shaping import ShapedReplayAgent
+from ..classical.zero import ZeroAgent
 from ..rollout import EpisodeRecord, EpisodeSamples, episode_record
 
 __all__ = ["BatchAgent", "batch_agent", "run_batched"]
@@ -187,7 +188,7 @@ def batch_agent(agent: Agent, num_envs: int) -> BatchAgent | None:
     if kind is LQRAgent:
         config = agent.config  # type: ignore[attr-defined]
         return None if config.rocking is None else BatchedLQR(config, num_envs)
-    if kind in (ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
+    if kind in (ZeroAgent, ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
         return BatchedCopies(agent, num_envs)
     module = kind.__module__
     if module == "agents.learning.sb3_agent" and kind.__name__ == "SB3Agent":

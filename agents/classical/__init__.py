@@ -1,5 +1,6 @@
 """The classical controllers, and :func:`make`, which builds one by name.
 
+* :mod:`.zero`: zero commands, the baseline (the crane does nothing);
 * :mod:`.replay`: the paper's work cycle as actions, open loop;
 * :mod:`.shaping`: the same cycle, input-shaped (ZV, ZVD) for the current sway period;
 * :mod:`.direct`: all joints straight to the target pose at once, shaped, then a slow joint trim;
@@ -18,6 +19,7 @@ __all__ = ["CLASSICAL_NAMES", "FAST_CLOCK", "LQR_PRESETS", "make"]
 
 #: The names :func:`make` knows.
 CLASSICAL_NAMES = (
+    "zero",
     "replay",
     "zv",
     "zvd",
@@ -38,6 +40,10 @@ def make(name: str, *, field: str = "name") -> Agent:
             ``field`` (the caller's name for the argument, e.g. ``reference``).
     """
     # the other controllers are imported when asked for (the LQR is imported above for its presets)
+    if name == "zero":
+        from .zero import ZeroAgent
+
+        return ZeroAgent()
     if name == "replay":
         from .replay import ReplayAgent
 
