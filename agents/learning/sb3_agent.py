@@ -20,9 +20,11 @@ from typing import Any
 import numpy as np
 
 from crane_env.envs.contract import OBSERVATION, OBSERVATION_NO_WIND
+from crane_env.envs.task import ACTION_CURVES, CURVE_LINEAR, curve_commands
 
 from ..base import check_action
 from .compiled_policy import compile_policy
+from .observation_features import check_scales, error_features
 
 __all__ = [
     "LEGACY_OBSERVATION_NAMES",
@@ -213,6 +215,17 @@ class SB3Agent:
             self.observation_names = LEGACY_OBSERVATION_NAMES[:-2]
         else:
             raise ValueError(f"{model_path}: a {n}-entry observation matches no CraneWind observation")
+        # what the policy was trained with that the agent now does itself, so that it acts on the
+        # tracks' default env: the error features appended to its observation, the action's curve
+        features = meta.get("observation_features") or {}
+        #: the scales of the appended error features (:mod:`.observation_features`), or None
+        self.feature_scales = check_scales(features["scales"]) if features else None
+        curve = ((meta.get("hyperparams") or {}).get("env_kwargs") or {}).get("action_curve", "linear")
+        if curve not in ACTION_CURVES:
+            raise ValueError(f"{meta_path}: action_curve {curve!r} is not one of {ACTION_CURVES}")
+        #: the curve the policy's actions go through (trained on ``action_curve``), its name
+        self.action_curve = curve
+        self._curve = ACTION_CURVES.index(curve)
         self._adapters: dict[int, np.ndarray | None] = {}
         self._obs_rms = None
         if vecnorm is not None and vecnorm.norm_obs:
@@ -258,6 +271,8 @@ class SB3Agent:
         pick = self._adapters[size]
         if pick is not None:
             x = x[:, pick]
+        if self.feature_scales is not None:
+            x = error_features(x, self.observation_names, self.feature_scales)
         x = self._normalize(x)
         if self.compiled is not None:
             action = self.compiled(x)
@@ -266,4 +281,8 @@ class SB3Agent:
         action = np.asarray(action, dtype=np.float32).reshape(len(x), -1)
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action: must be finite, got {action.tolist()}")
+        if self._curve != CURVE_LINEAR:  # the commands the curved env would have given the drives
+            commands = np.empty(action.shape)
+            curve_commands(action.astype(np.float64), self._curve, commands)
+            action = commands.astype(np.float32)
         return action

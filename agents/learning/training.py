@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import importlib
 import inspect
 import json
 import os
@@ -82,6 +83,14 @@ RESIDUAL_WRAPPER = "agents.learning.residual.ResidualVecEnv"
 SHAPING_WRAPPER = "agents.learning.progress_shaping.ProgressShapingVecEnv"
 #: rl-zoo3's name for the training-only settle-time reward (``vec_env_wrapper``), see :func:`settle_of`.
 SETTLE_WRAPPER = "agents.learning.settle_reward.SettleTimeRewardVecEnv"
+#: Further ``vec_env_wrapper`` entries, each built as ``cls(batch, **kwargs)`` on the training batch and
+#: on the evaluation batch with the overrides given here (the same layers, which SB3's evaluation walks
+#: to copy the normalisation): a training-only reward bonus (0 in the evaluation) and the plain
+#: policies' observation transform (the same in both; the agent applies it too, from run.json).
+TRAINING_WRAPPERS: dict[str, dict[str, Any]] = {
+    "agents.learning.circle_bonus.CircleBonusVecEnv": {"bonus": 0.0},
+    "agents.learning.observation_features.ErrorFeatureVecEnv": {},
+}
 #: The training-only callbacks a block's ``callback`` key (rl-zoo3's) may name, with their keyword
 #: arguments; they see the model, not the evaluation.
 CALLBACKS = (
@@ -312,12 +321,12 @@ def residual_of(hp: dict[str, Any]) -> dict[str, Any] | None:
             w
             for w in wrappers
             if not (isinstance(w, dict) and RESIDUAL_WRAPPER in w)
-            and _wrapper_name(w) not in (SHAPING_WRAPPER, SETTLE_WRAPPER)
+            and _wrapper_name(w) not in (SHAPING_WRAPPER, SETTLE_WRAPPER, *TRAINING_WRAPPERS)
         ]
         if other:
             raise ValueError(
-                f"vec_env_wrapper: only {RESIDUAL_WRAPPER}, {SHAPING_WRAPPER} and {SETTLE_WRAPPER} with "
-                f"their arguments are known, got {other}"
+                f"vec_env_wrapper: only {', '.join((RESIDUAL_WRAPPER, SHAPING_WRAPPER, SETTLE_WRAPPER, *TRAINING_WRAPPERS))}"
+                f" with their arguments are known, got {other}"
             )
         if not found:
             return None
@@ -381,6 +390,28 @@ def settle_of(hp: dict[str, Any]) -> dict[str, Any] | None:
     return kwargs
 
 
+def training_wrappers_of(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """(class name, keyword arguments) of the block's :data:`TRAINING_WRAPPERS` entries of
+    ``vec_env_wrapper``, in their order (each at most once); ValueError for arguments that are not a mapping."""
+    out: list[tuple[str, dict[str, Any]]] = []
+    for entry in _wrapper_entries(hp, "vec_env_wrapper"):
+        name = _wrapper_name(entry)
+        if name not in TRAINING_WRAPPERS:
+            continue
+        if any(n == name for n, _ in out):
+            raise ValueError(f"vec_env_wrapper: {name} given twice")
+        kwargs = entry.get(name) if isinstance(entry, dict) else None
+        if kwargs is not None and not isinstance(kwargs, dict):
+            raise ValueError(f"vec_env_wrapper: {name}'s arguments must be a mapping, got {kwargs!r}")
+        out.append((name, dict(kwargs or {})))
+    return out
+
+
+def _import(name: str) -> Any:
+    module, _, cls = name.rpartition(".")
+    return getattr(importlib.import_module(module), cls)
+
+
 def callbacks_of(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     """(class name, keyword arguments) of each entry of rl-zoo3's ``callback`` key of a YAML block
     (one entry or a list; an entry is a name or a one-key mapping to its keyword arguments). Only the
@@ -399,13 +430,7 @@ def callbacks_of(hp: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 
 def make_callbacks(entries: Sequence[tuple[str, dict[str, Any]]]) -> list[Any]:
     """The callbacks :func:`callbacks_of` named, built (a bad argument raises ValueError or TypeError)."""
-    import importlib
-
-    built = []
-    for name, kwargs in entries:
-        module, _, cls = name.rpartition(".")
-        built.append(getattr(importlib.import_module(module), cls)(**kwargs))
-    return built
+    return [_import(name)(**kwargs) for name, kwargs in entries]
 
 
 def schedule_of(hp: dict[str, Any]) -> dict[str, Any] | None:
@@ -765,6 +790,7 @@ class RunConfig:
     shaping: dict[str, Any] | None = None
     settle: dict[str, Any] | None = None
     callbacks: tuple[tuple[str, dict[str, Any]], ...] = ()
+    wrappers: tuple[tuple[str, dict[str, Any]], ...] = ()
 
     @property
     def ckpt_dir(self) -> Path:
@@ -810,6 +836,7 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         settle = settle_of(hp)
         callbacks = tuple(callbacks_of(hp))
         make_callbacks(callbacks)  # a bad argument is a usage error now, not after the envs are built
+        wrappers = tuple(training_wrappers_of(hp))
         _check_out(out)
     except (TypeError, ValueError) as err:
         parser.error(str(err))
@@ -832,6 +859,7 @@ def configure(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunC
         shaping=shaping,
         settle=settle,
         callbacks=callbacks,
+        wrappers=wrappers,
     )
 
 
@@ -862,6 +890,9 @@ def build_envs(cfg: RunConfig) -> tuple[Any, Any]:
             eval_env = ProgressShapingVecEnv(eval_env, **{**cfg.shaping, "weight": 0.0})
         if cfg.settle:  # the same layers again, passing the env's own reward through
             eval_env = SettleTimeRewardVecEnv(eval_env, **{**cfg.settle, "weight": 0.0, "env_weight": 1.0})
+        for name, kwargs in cfg.wrappers:
+            train_env = _import(name)(train_env, **kwargs)
+            eval_env = _import(name)(eval_env, **{**kwargs, **TRAINING_WRAPPERS[name]})
     except (TypeError, ValueError) as err:  # an unknown or invalid environment option, a bad reference
         cfg.parser.error(f"{cfg.config_path} (env_kwargs, eval_env_kwargs or residual): {err}")
     if cfg.normalize:
@@ -1042,6 +1073,16 @@ def continue_evaluations(cfg: RunConfig, evaluation: Any, model: Any) -> None:
     )
 
 
+def _observation_features(env: Any) -> dict[str, Any] | None:
+    """The scales of the batch's error features ({"scales": [...]}), or None: the wrapper chain of
+    ``env`` walked down to the first :class:`~agents.learning.observation_features.ErrorFeatureVecEnv`."""
+    while env is not None:
+        if hasattr(env, "feature_names") and hasattr(env, "scales"):
+            return {"scales": list(env.scales)}
+        env = getattr(env, "venv", None)
+    return None
+
+
 def run_metadata(cfg: RunConfig, train_env: Any, argv: Sequence[str] | None) -> dict[str, Any]:
     """What ``run.json`` records before learning: the options, the configuration, the observation's
     names, the seed ranges and the command line."""
@@ -1056,6 +1097,8 @@ def run_metadata(cfg: RunConfig, train_env: Any, argv: Sequence[str] | None) -> 
         "schedule": cfg.schedule,
         # the observation the policy was trained on, by name: a later observation feeds it these entries
         "observation_names": list(train_env.get_attr("observation_names")[0]),
+        # the transform the agent applies to them before its VecNormalize (observation_features.py)
+        "observation_features": _observation_features(train_env),
         "training_seeds": [cfg.train_seed, cfg.train_seed + cfg.n_envs - 1],
         "selection_seeds": [cfg.eval_seed, cfg.eval_seed + cfg.args.eval_episodes - 1],
         # the options this run parsed, also when called as main(argv) (e.g. by a sweep's trial)
