@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import statistics
 import sys
-from dataclasses import replace
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np

@@ -90,9 +90,7 @@ def test_curriculum_refuses_bad_arguments(kwargs: dict) -> None:
         StartCurriculum(**kwargs)
 
 
-@pytest.mark.parametrize(
-    "kwargs", [{"env_id": "CraneWindMixture-v0"}, {"start_pose": (0.0, 10.0, 1.0, 5.0)}]
-)
+@pytest.mark.parametrize("kwargs", [{"env_id": "CraneWindMixture-v0"}, {"start_pose": (0.0, 10.0, 1.0, 5.0)}])
 def test_curriculum_refuses_a_mixture_or_a_fixed_start(kwargs: dict) -> None:
     venv = CraneWindSB3VecEnv(num_envs=2, num_threads=1, **kwargs)
     with pytest.raises(ValueError, match="StartCurriculum"):
@@ -176,3 +174,21 @@ def test_train_py_runs_the_curriculum_from_the_callback_key(tmp_path: Path) -> N
     with pytest.raises(SystemExit) as exit_info:
         training.main([*args, "--out", str(tmp_path / "bad")])
     assert exit_info.value.code == 2
+
+
+def test_curriculum_sets_the_next_episodes_of_rl_zoo3s_batch() -> None:
+    """On a DummyVecEnv of single track envs (what rl-zoo3 trains on) the curriculum sets each
+    sub-environment's options when its episode ends: its next episodes start on the line."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    venv = make_vec_env("CraneWindPickPlace-v0", n_envs=2, seed=6000, env_kwargs={"max_episode_steps": 20})
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=6000, device="cpu")
+    # α_max 0 until 99 % of the run: every episode after the first starts at rest at its target
+    curriculum = StartCurriculum(start=0.0, begin=0.99, finish=1.0, task_share=0.0, levels=4, seed=3)
+    model.learn(128, callback=curriculum)
+    assert int(curriculum.drawn.sum()) == 2 * (128 // 2 // 20)  # one draw per episode end
+    assert all(e.unwrapped.options.start_fraction == 0.0 for e in venv.envs)
+    _, info = venv.envs[0].reset()
+    assert info["position_error"] < 1e-6
+    with pytest.raises(ValueError, match="StartCurriculum"):
+        StartCurriculum().bind(make_vec_env("CraneWindMixture-v0", n_envs=1))

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from crane_env.envs.crane_wind import CraneWindEnv
 from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
 from crane_env.envs.mixture_vector import TrackMixtureVectorEnv
 
@@ -105,23 +106,34 @@ class StartCurriculum(BaseCallback):
         #: the fraction (0-1) of the run's wall-time budget spent, or None (steps alone); train.py sets it
         self.clock: Callable[[], float] | None = None
         self._options: list[Any] = []
+        self._singles: list[Any] = []  # the single envs of a DummyVecEnv batch (rl-zoo3's), else empty
         self.drawn = np.zeros(levels + 1, dtype=np.int64)  # episodes started per level, for the log
 
     # --- the episode draw --------------------------------------------------------------------------
     def bind(self, native: Any) -> None:
-        """Build one EnvOptions per level from the native batch ``native`` (a track's
-        :class:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv`) and set its autoreset hook."""
-        if not isinstance(native, CraneWindVectorEnv) or isinstance(native, TrackMixtureVectorEnv):
+        """Build one EnvOptions per level for the batch ``native`` and hook it: a track's native batch
+        (:class:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv`) draws each autoreset's
+        options from :meth:`draw`; a ``DummyVecEnv`` of single track envs (rl-zoo3's batch) gets
+        each sub-environment's next options set when its episode ends (:meth:`_on_step`)."""
+        singles = [getattr(e, "unwrapped", e) for e in getattr(native, "envs", ())]
+        if isinstance(native, CraneWindVectorEnv) and not isinstance(native, TrackMixtureVectorEnv):
+            base = native.options
+        elif singles and all(type(e) is CraneWindEnv for e in singles):
+            base = singles[0].options
+        else:
             raise ValueError(
-                f"StartCurriculum: needs a track's native batch (CraneWindSB3VecEnv over CraneWindVectorEnv), "
-                f"got {type(native).__name__}"
+                "StartCurriculum: needs a track's batch (CraneWindSB3VecEnv over CraneWindVectorEnv, or a "
+                f"DummyVecEnv of CraneWindEnv), got {type(native).__name__}"
             )
-        base = native.options
         if base.start_pose is not None:
             raise ValueError(f"StartCurriculum: the batch already starts at start_pose={base.start_pose}")
         # α = 1 is the track's own task (the options themselves, so its episodes are the env's bits)
         self._options = [replace(base, start_fraction=k / self.levels) for k in range(self.levels)] + [base]
-        native.autoreset_options = self.draw
+        if isinstance(native, CraneWindVectorEnv):
+            native.autoreset_options = self.draw
+            self._singles = []
+        else:
+            self._singles = singles
 
     def draw(self, index: int) -> Any:
         """The EnvOptions of sub-environment ``index``'s next episode (the autoreset hook)."""
@@ -149,6 +161,9 @@ class StartCurriculum(BaseCallback):
 
     def _on_step(self) -> bool:
         self.alpha_max = alpha_max_at(self._progress(), self.start, self.begin, self.finish)
+        if self._singles:  # the episodes that just ended autoreset already: set the next ones'
+            for i in np.flatnonzero(self.locals.get("dones", ())).tolist():
+                self._singles[i].options = self.draw(i)
         return True
 
     def _on_rollout_end(self) -> None:
