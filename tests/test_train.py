@@ -544,7 +544,8 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
     out = tmp_path / "plain"
     # --eval-freq 64: an evaluation at 128 steps, inside the first rollout (also within 6 s when loaded)
     res = _run(
-        "--algo", "ppo", "--config", "ppo_plain.yml", "--n-envs", "2", "--timesteps", "100000000",
+        "--algo", "ppo", "--config", "ppo_plain.yml", "--env", "CraneWindMixture-v0", "--n-envs", "2",
+        "--timesteps", "100000000",
         "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "64", "--eval-episodes", "1",
         "--override", '{"n_steps": 128, "batch_size": 64}',
     )  # fmt: skip

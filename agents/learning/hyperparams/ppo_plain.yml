@@ -4,7 +4,7 @@
 # CraneWindMixture-v0 block is the shipped `ppo`:
 #   python -m rl_zoo3.train --algo ppo --env CraneWindMixture-v0 --gym-packages crane_env \
 #       --conf-file agents/learning/hyperparams/ppo_plain.yml
-#   python train.py --algo ppo --config ppo_plain.yml
+#   python train.py --algo ppo --config ppo_plain.yml --env CraneWindMixture-v0
 CraneWindMixture-v0:
   policy: MlpPolicy
   n_envs: 16
