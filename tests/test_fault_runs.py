@@ -143,5 +143,5 @@ def test_a_mixture_block_with_the_start_curriculum_is_refused_before_anything_is
         json.dumps(callback),
     )
     assert res.returncode == 2, res.stderr[-2000:]
-    assert "callback: StartCurriculum: needs a track's native batch" in res.stderr.strip().splitlines()[-1]
+    assert "callback: StartCurriculum: needs a track's batch" in res.stderr.strip().splitlines()[-1]
     assert not out.exists()  # no run.json, no tb/
