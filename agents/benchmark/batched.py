@@ -31,12 +31,12 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..base import Agent
+from ..baselines import ZeroAgent
 from ..classical.direct import DirectShapedAgent
 from ..classical.lqr import LQRAgent
 from ..classical.lqr_kernel import BatchedLQR
 from ..classical.replay import ReplayAgent
 from ..classical.shaping import ShapedReplayAgent
-from ..classical.zero import ZeroAgent
 from ..rollout import EpisodeRecord, EpisodeSamples, episode_record
 
 __all__ = ["BatchAgent", "batch_agent", "run_batched"]
