@@ -13,7 +13,6 @@ it with one line and exit status 2 before the episode runs.
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 
 from .benchmark.cli import _writable
 from .benchmark.tracks import track
+from .cli_errors import CliParser
 from .registry import load_agent
 
 __all__ = ["main", "record_episode", "write_frames"]
@@ -71,7 +71,7 @@ def write_frames(frames: Sequence[np.ndarray], path: Path, fps: float) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.watch", description=__doc__.split("\n\n")[0])
+    parser = CliParser(prog="python -m agents.watch", description=__doc__.split("\n\n")[0])
     parser.add_argument("agent", help="a registry name, a run folder, an rl-zoo3 log folder or module:Class")
     parser.add_argument("--out", type=Path, required=True, help="the .gif or .mp4 to write")
     parser.add_argument("--track", default="paper", help="the track (default paper)")

@@ -28,6 +28,8 @@ def _one_line_error(res: Any) -> str:
 
 def _mains() -> dict[str, Any]:
     from agents.benchmark.cli import main as benchmark
+    from agents.benchmark.stages import main as stages
+    from agents.learning.distill import main as distill
     from agents.learning.learning_curve import main as learning_curve
     from agents.learning.select_checkpoint import main as select_checkpoint
     from agents.learning.training import main as train
@@ -39,6 +41,8 @@ def _mains() -> dict[str, Any]:
         "select_checkpoint": select_checkpoint,
         "learning_curve": learning_curve,
         "sweep": sweep,
+        "stages": stages,
+        "distill": distill,
     }
     for script in sorted(EXPERIMENTS.glob("*.py")):
         found[f"experiments/{script.name}"] = script_main(script)

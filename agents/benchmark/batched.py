@@ -34,6 +34,7 @@ import numpy as np
 from crane_env.envs.crane_wind_vector import CraneWindVectorEnv
 
 from ..base import Agent
+from ..baselines import ZeroAgent
 from ..classical.direct import DirectShapedAgent
 from ..classical.lqr import LQRAgent
 from ..classical.lqr_kernel import BatchedLQR
@@ -187,7 +188,7 @@ def batch_agent(agent: Agent, num_envs: int) -> BatchAgent | None:
     kind = type(agent)
     if kind is LQRAgent:
         return BatchedLQR(agent.config, num_envs)  # type: ignore[attr-defined]
-    if kind in (ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
+    if kind in (ZeroAgent, ReplayAgent, ShapedReplayAgent, DirectShapedAgent):
         return BatchedCopies(agent, num_envs)
     module = kind.__module__
     if module == "agents.learning.sb3_agent" and kind.__name__ == "SB3Agent":

@@ -34,7 +34,6 @@ any work.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import shlex
@@ -58,6 +57,7 @@ from crane_env.envs.sb3 import CraneWindSB3VecEnv
 
 from ..classical.lqr import LQR_PRESETS
 from ..classical.lqr_kernel import BatchedLQR
+from ..cli_errors import CliParser
 
 __all__ = [
     "TRAINING_SEED",
@@ -321,9 +321,9 @@ def save(
     (out / "run.json").write_text(json.dumps(meta, indent=2) + "\n")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser() -> CliParser:
     d = DistillConfig()
-    p = argparse.ArgumentParser(
+    p = CliParser(
         prog="python -m agents.learning.distill",
         description="Distil the compiled lqr_fast into a PPO MlpPolicy (behaviour cloning, noise injection).",
     )
