@@ -259,7 +259,11 @@ ZOO_RUNS: dict[tuple[Path, str], tuple[int, dict[str, int], tuple[int, ...]]] = 
     (EXPERIMENTS / "sac_schedule.yml", "CraneWindMixture-v0"): (8, {"learning_starts": 4}, (1,)),
     (HYPERPARAMS / "ppo_plain.yml", "CraneWindMixture-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),
     # the plain paper stages: the curve, the features, the bonus and the start curriculum on rl-zoo3's batch
-    (HYPERPARAMS / "ppo_plain.yml", "CraneWind-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),
+    (EXPERIMENTS / "ppo_plain_paper_stages.yml", "CraneWind-v0"): (
+        256,
+        {"n_steps": 128, "batch_size": 64},
+        (4,),
+    ),
     (EXPERIMENTS / "ppo_generalist.yml", "CraneWindMixture-v0"): (512, {}, (4,)),
     (EXPERIMENTS / "ppo_clock_generalist.yml", "CraneWindMixture-v0"): (512, {}, (5,)),  # + the clock
 }

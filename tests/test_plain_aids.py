@@ -23,6 +23,10 @@ from agents.learning.observation_features import ERROR_NAMES, ErrorFeatureVecEnv
 from crane_env.envs.sb3 import CraneWindSB3VecEnv
 from crane_env.envs.task import ACTION_CURVES, CURVE_CUBIC, curve_commands
 
+STAGES_CONFIG = (
+    Path(__file__).resolve().parents[1] / "experiments" / "hyperparams" / "ppo_plain_paper_stages.yml"
+)
+
 
 # --- the action curve ----------------------------------------------------------------------------------
 def test_the_cubic_env_is_the_linear_env_driven_by_the_cubed_action() -> None:
@@ -107,8 +111,8 @@ def test_the_circle_bonus_pays_exactly_inside_the_radius() -> None:
 # --- a plain policy trained with them, as an agent ---------------------------------------------------
 @pytest.fixture(scope="module")
 def plain_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A tiny train.py run of the shipped paper block's aids (curve, features, bonus, curriculum)."""
-    block = yaml.safe_load(training.HYPERPARAMS.joinpath("ppo_plain.yml").read_text())["CraneWind-v0"]
+    """A tiny train.py run of the paper stages' block and its aids (curve, features, bonus, curriculum)."""
+    block = yaml.safe_load(STAGES_CONFIG.read_text())["CraneWind-v0"]
     block.update(n_envs=4, n_steps=64, batch_size=128, n_epochs=1, policy_kwargs={"net_arch": [16]})
     block["env_kwargs"] = {**block["env_kwargs"], "max_episode_steps": 50}
     folder = tmp_path_factory.mktemp("plain")

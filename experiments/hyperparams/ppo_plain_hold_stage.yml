@@ -1,8 +1,8 @@
-# Stage S1, the hold, alone: the shipped plain paper block (agents/learning/hyperparams/ppo_plain.yml,
-# CraneWind-v0) with every episode starting at rest at the target (start_fraction 0) and no start
-# curriculum; the ablations change one aid at a time with --override (docs/studies/plain-stages.md):
+# Stage S1, the hold, alone: the paper stages' block (ppo_plain_paper_stages.yml) with every episode
+# starting at rest at the target (start_fraction 0) and no start curriculum; the ablations change one
+# aid at a time with --override (docs/studies/plain-stages.md):
 #   python train.py --config experiments/hyperparams/ppo_plain_hold_stage.yml --seed 5100 \
-#       --out runs/hold_recipe_s5100 --max-minutes 5 --eval-freq 500000 --checkpoint-freq 500000
+#       --out runs/hold_recipe_s5100 --max-minutes 4 --eval-freq 100000000 --checkpoint-freq 100000000
 #   ... --override '{"env_kwargs": {"action_curve": "linear"}}'                      (no action curve)
 #   ... --override '{"vec_env_wrapper": [{"agents.learning.progress_shaping.ProgressShapingVecEnv":
 #       {"weight": 1.0, "scale": 0.05}}, {"agents.learning.observation_features.ErrorFeatureVecEnv":
