@@ -51,7 +51,7 @@ except ImportError:  # run from a checkout without installing
 from agents.cli_errors import CliParser, at_least
 
 #: A valid selection.json (the shipped ppo's), mutated by the cases.
-SELECTION = ROOT / "agents" / "models" / "ppo" / "selection.json"
+SELECTION = ROOT / "agents" / "models" / "ppo_residual" / "selection.json"
 #: A short PPO training (one 128-step rollout over 2 sub-environments).
 SHORT_PPO = json.dumps({"n_steps": 64, "batch_size": 64})
 TRAIN_FAST = ["--n-envs", "2", "--eval-freq", "128", "--eval-episodes", "1", "--checkpoint-freq", "128"]

@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENTS = ROOT / "experiments"
-SELECTION = ROOT / "agents" / "models" / "ppo" / "selection.json"
+SELECTION = ROOT / "agents" / "models" / "ppo_residual" / "selection.json"
 
 
 def _one_line_error(res: Any) -> str:

@@ -125,7 +125,8 @@ BAD_SEEDS = [True, np.bool_(True), 1.5, "3", {"a": 1}, object()]
 
 
 @pytest.mark.parametrize("batch", [CraneWindVectorEnv, TrackMixtureVectorEnv])
-@pytest.mark.parametrize("seed", BAD_SEEDS, ids=repr)
+# ids without an address: pytest-xdist's workers must collect the same names
+@pytest.mark.parametrize("seed", BAD_SEEDS, ids=lambda s: "object()" if type(s) is object else repr(s))
 def test_the_vector_envs_refuse_a_seed_the_single_env_refuses(batch: type, seed: Any) -> None:
     env, twin = batch(2), batch(2)
     env.reset(seed=4)
