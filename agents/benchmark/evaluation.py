@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..base import Agent
-from ..registry import KINDS, canonical_name, kind_of
+from ..registry import KINDS, canonical_name, kind_of, load_agent
 from .report import format_leaderboard, summarise
 from .runner import EpisodeRecord, run
 from .tracks import Track, resolve_tracks
@@ -54,8 +54,6 @@ def _given(agent: Agent, name: str, spec: str) -> Agent:
     """The loader of :func:`evaluate`: the given agent under its name, the registry's otherwise."""
     if spec == name:
         return agent
-    from ..registry import load_agent
-
     return load_agent(spec)
 
 
@@ -105,8 +103,6 @@ def evaluate(
     )
     others = [canonical_name(a) for a in against]
     if isinstance(agent, str):
-        from ..registry import load_agent
-
         spec = canonical_name(agent)
         load_agent(spec)  # refused here, not in a worker
         row_name, loader, n_workers = spec, None, workers
