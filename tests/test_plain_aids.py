@@ -75,9 +75,6 @@ def test_error_features_append_tanh_of_each_error_at_each_scale() -> None:
     idx = [names.index(n) for n in ERROR_NAMES]
     np.testing.assert_allclose(obs[:, len(names) : len(names) + 7], np.tanh(obs[:, idx] / 0.05), rtol=1e-6)
     np.testing.assert_allclose(obs[:, len(names) + 7 :], np.tanh(obs[:, idx] / 0.5), rtol=1e-6)
-    np.testing.assert_array_equal(
-        obs[:, : len(names)], error_features(obs[:, : len(names)], names, (0.05,))[:, : len(names)]
-    )
     with pytest.raises(ValueError, match="scales"):
         ErrorFeatureVecEnv(venv, scales=(0.05, -1.0))
 

@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from crane_env.metrics import TOLERANCE
 
-from .progress_shaping import ERROR_NAMES
+from .progress_shaping import ERROR_NAMES, distance
 
 __all__ = ["BONUS_WRAPPER", "CircleBonusVecEnv", "circle_bonus"]
 
@@ -38,8 +38,7 @@ BONUS_WRAPPER = "agents.learning.circle_bonus.CircleBonusVecEnv"
 
 def circle_bonus(obs: np.ndarray, index: np.ndarray, bonus: float, radius: float) -> np.ndarray:
     """``bonus`` for each row of ``obs`` (N, D) whose error entries ``index`` (m) are within ``radius``, else 0."""
-    d = np.linalg.norm(np.asarray(obs, dtype=np.float64)[:, index], axis=1)
-    return np.where(d < radius, bonus, 0.0)
+    return np.where(distance(obs, index) < radius, bonus, 0.0)
 
 
 class CircleBonusVecEnv(VecEnvWrapper):

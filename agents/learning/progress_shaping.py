@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-__all__ = ["SHAPING_WRAPPER", "ProgressShapingVecEnv", "potential"]
+__all__ = ["SHAPING_WRAPPER", "ProgressShapingVecEnv", "distance", "potential"]
 
 #: The name rl-zoo3's ``vec_env_wrapper`` key gives this wrapper.
 SHAPING_WRAPPER = "agents.learning.progress_shaping.ProgressShapingVecEnv"
@@ -42,8 +42,12 @@ ERROR_NAMES = ("com_error_x", "com_error_y", "com_error_z")
 def potential(obs: np.ndarray, index: np.ndarray, weight: float, scale: float) -> np.ndarray:
     """Φ of each row of ``obs`` (n, obs_dim): −weight·ln(1 + d/scale), d (m) the norm of the entries
     ``index`` (the load's position error)."""
-    d = np.linalg.norm(np.asarray(obs, dtype=np.float64)[..., index], axis=-1)
-    return -weight * np.log1p(d / scale)
+    return -weight * np.log1p(distance(obs, index) / scale)
+
+
+def distance(obs: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """The load's distance to the target (m) of each row of ``obs``: the norm of its entries ``index``."""
+    return np.linalg.norm(np.asarray(obs, dtype=np.float64)[..., index], axis=-1)
 
 
 class ProgressShapingVecEnv(VecEnvWrapper):
