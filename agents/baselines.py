@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from .base import batched_copies
+
 __all__ = ["ZeroAgent"]
 
 
@@ -15,6 +17,8 @@ class ZeroAgent:
 
     name = "zero"
     kind = "baseline"
+
+    batched = batched_copies  # the batch form: N copies, one per row (agents.base)
 
     def reset(self) -> None:
         """Stateless: nothing to forget."""

@@ -25,8 +25,9 @@ from torch import nn
 
 import crane_env  # noqa: F401  (registers the tracks)
 from agents import load_agent
+from agents.base import batch_agent
 from agents.benchmark import EpisodeRecord
-from agents.benchmark.batched import batch_agent, run_batched
+from agents.benchmark.batched import run_batched
 from agents.benchmark.cli import selection_parser, selection_seeds, selection_tracks
 from agents.learning.distill import TRAINING_SEED, Demonstrations, DistillConfig, collect, fit
 from crane_env.metrics import aggregate

@@ -15,10 +15,12 @@ import pytest
 
 import agents
 import crane_env  # noqa: F401  (registers the tracks)
-from agents.benchmark.batched import BatchedPolicy, batch_agent, run_batched
+from agents.base import BatchedCopies, batch_agent, batched_copies
+from agents.baselines import ZeroAgent
+from agents.benchmark.batched import run_batched
 from agents.benchmark.runner import run, run_episode
 from agents.classical.lqr_kernel import BatchedLQR
-from agents.learning.sb3_agent import SB3Agent
+from agents.learning.sb3_agent import BatchedPolicy, SB3Agent
 from crane_env.envs.contract import OBSERVATION
 from crane_env.envs.tracks import TRACKS
 
@@ -187,6 +189,26 @@ def test_the_batched_path_refuses_a_mismatched_batch_and_leaves_unknown_agents_t
             return np.zeros(4, dtype=np.float32)
 
     assert batch_agent(Custom(), 3) is None
+
+    class Opted(Custom):
+        batched = batched_copies  # the user's agent opts in
+
+    class Sub(ZeroAgent):  # a subclass may act otherwise: one episode at a time unless it opts in
+        def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+            return np.ones(4, dtype=np.float32)
+
+    assert isinstance(batch_agent(Opted(), 3), BatchedCopies)
+    assert batch_agent(Sub(), 3) is None
+    kwargs: dict[str, Any] = {
+        "workers": 1,
+        "progress": False,
+        "env_kwargs": STEPS,
+        "loader": lambda _: Opted(),
+    }
+    tracks = list(TRACKS)[:1]
+    _assert_same(
+        run(["opted"], tracks, SEEDS, **kwargs), run(["opted"], tracks, SEEDS, batched=False, **kwargs), True
+    )
     pendulum = batch_agent(agents.load_agent("lqr_pendulum"), 3)  # the slow-mode design, compiled too
     assert isinstance(pendulum, BatchedLQR) and pendulum.config.rocking is None
     with pytest.raises(ValueError, match="agent"):

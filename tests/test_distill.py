@@ -12,7 +12,8 @@ import pytest
 from inprocess import run_main, script_main
 
 import agents
-from agents.benchmark.batched import BatchedCopies, batch_agent, run_batched
+from agents.base import BatchedCopies, batch_agent
+from agents.benchmark.batched import run_batched
 from agents.classical.lqr import LQR_PRESETS
 from agents.classical.lqr_kernel import BatchedLQR
 from agents.learning import distill

@@ -13,6 +13,7 @@ import pytest
 from inprocess import run_main
 
 import agents
+from agents.base import BatchedCopies, batch_agent
 from agents.benchmark import Evaluation, evaluate
 from agents.benchmark.cli import main
 from agents.registry import KINDS, REGISTRY, kind_of, load_class
@@ -48,6 +49,18 @@ def test_the_pages_python_call_runs_as_written(p_agent: Path) -> None:
     assert "| lqr_fast | classical | 4/4" in result.leaderboard
     # the page's claim: the proportional agent reaches for the target but does not succeed
     assert result.successes("paper") == 0
+
+
+def test_the_pages_batch_form_steps_copies_of_the_agent(p_agent: Path) -> None:
+    namespace: dict = {}
+    exec(compile(_python_blocks(PAGE)[2], str(PAGE), "exec"), namespace)  # noqa: S102 - the page's own code
+    agent = namespace["PAgent"]()
+    batch = batch_agent(agent, 3)
+    assert isinstance(batch, BatchedCopies)
+    obs = np.random.default_rng(0).normal(size=(3, OBSERVATION.size)).astype(np.float32)
+    actions = batch.act(obs, np.array([True, False, True]))
+    np.testing.assert_array_equal(actions[[0, 2]], [agent.act(obs[0], {}), agent.act(obs[2], {})])
+    assert not actions[1].any()
 
 
 def test_the_pages_command_puts_a_module_class_on_the_leaderboard(p_agent: Path) -> None:

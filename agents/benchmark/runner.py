@@ -21,12 +21,12 @@ import gymnasium as gym
 import crane_env  # noqa: F401  (registers the tracks)
 from crane_env.envs.tracks import Track
 
-from ..base import Agent
+from ..base import Agent, batch_agent
 from ..classical.lqr import LQR_PRESETS, LQRConfig
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
 from ..registry import load_agent
 from ..rollout import EpisodeRecord, EpisodeSamples, run_episode
-from .batched import batch_agent, run_batched
+from .batched import run_batched
 
 __all__ = [
     "BATCHED_LQR",
@@ -139,9 +139,9 @@ def run(
         loader: how to load an agent from its name (default :func:`agents.load_agent`; must be
             picklable when ``workers > 1``).
         env_kwargs: options on top of every track's (e.g. a sweep trial's wind level).
-        batched: every agent the batched path knows (:func:`.batched.batch_agent`: the classical
-            controllers, the trained policies, their residuals and clock schedules, whatever the
-            loader) runs each chunk of seeds (up to :data:`BATCH_SIZE`) as one batch on the native
+        batched: every agent with a batch form (:func:`agents.base.batch_agent`: the classical
+            controllers, the trained policies, their residuals and clock schedules, and any agent
+            whose class defines ``batched``, whatever the loader) runs each chunk of seeds (up to :data:`BATCH_SIZE`) as one batch on the native
             vector env (:func:`.batched.run_batched`), with the same records (the LQR's to the
             compiled kernel's rounding); any other agent, or all with False, one episode at a time.
 

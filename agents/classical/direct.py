@@ -20,7 +20,7 @@ import numpy as np
 from crane_env import CraneParams, LoadParams
 from crane_env.envs.contract import OBSERVATION
 
-from ..base import check_action, observed_load, observed_rope_length
+from ..base import batched_copies, check_action, observed_load, observed_rope_length
 from .shaping import OnlineShaper, pendulum_period
 
 __all__ = ["OBS_JOINTS", "OBS_JOINT_ERROR", "DirectShapedAgent"]
@@ -48,6 +48,8 @@ class DirectShapedAgent:
         self.name = f"direct_{kind}"
         self._schedule: np.ndarray | None = None
         self._step = 0
+
+    batched = batched_copies  # the batch form: N copies, one per row (agents.base)
 
     def reset(self) -> None:
         self.shaper.reset()

@@ -98,6 +98,11 @@ class LQRAgent:
         agent.name = name
         return agent
 
+    def batched(self, num_envs: int) -> BatchedLQR:
+        """The batch form (:func:`agents.base.batch_agent`): the kernel of ``num_envs`` controllers of
+        this config, each as this agent from its reset."""
+        return BatchedLQR(self.config, num_envs)
+
     def reset(self) -> None:
         """Forget the episode (the next observation is a new episode's first)."""
         self.kernel.reset()

@@ -8,7 +8,7 @@ import numpy as np
 
 from crane_env import CraneParams, paper_cycle
 
-from ..base import check_action
+from ..base import batched_copies, check_action
 
 __all__ = ["ReplayAgent"]
 
@@ -27,6 +27,8 @@ class ReplayAgent:
         crane = crane or CraneParams()
         self.commands = paper_cycle(duration, crane.control_period).astype(np.float32)
         self._step = 0
+
+    batched = batched_copies  # the batch form: N copies, one per row (agents.base)
 
     def reset(self) -> None:
         self._step = 0

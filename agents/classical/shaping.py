@@ -21,7 +21,7 @@ from numba import njit
 
 from crane_env import CraneParams, LoadParams
 
-from ..base import check_action, observed_load, observed_rope_length
+from ..base import batched_copies, check_action, observed_load, observed_rope_length
 from .replay import ReplayAgent
 
 __all__ = [
@@ -277,6 +277,8 @@ class ShapedReplayAgent:
         self._source = ReplayAgent(self.crane)
         self._shaper = OnlineShaper(kind, self.crane.control_period)
         self.reset()
+
+    batched = batched_copies  # the batch form: N copies, one per row (agents.base)
 
     def reset(self) -> None:
         self._source.reset()

@@ -44,14 +44,17 @@ from gymnasium import spaces
 from crane_env.metrics import EpisodeMetrics
 
 from .. import classical
-from ..base import Agent, check_action
+from ..base import Agent, BatchAgent, active_rows, batch_agent, check_action
+from ..classical.lqr_kernel import BatchedLQR
 from ..rollout import EpisodeSamples
 
 __all__ = [
     "SCHEDULE_WRAPPER",
+    "BatchedSchedule",
     "ClockScheduleEnv",
     "ScheduledAgent",
     "check_schedule",
+    "schedule_decides",
     "schedule_rate",
     "schedule_reward",
 ]
@@ -67,6 +70,12 @@ def schedule_rate(action: np.ndarray, base: float, clock: float) -> float:
     if a.size != 1 or not np.isfinite(a[0]):
         raise ValueError(f"action: expected one finite number (the clock), got {a.tolist()}")
     return base + clock * float(np.clip(a[0], -1.0, 1.0))
+
+
+def schedule_decides(steps: Any, period: int) -> Any:
+    """Whether the policy sets the clock at a step, from the control steps already taken in the
+    episode (an int or an array): at the first step, and every ``period`` steps with ``period`` > 0."""
+    return steps == 0 if period == 0 else steps % period == 0
 
 
 def schedule_reward(metrics: EpisodeMetrics) -> float:
@@ -239,8 +248,48 @@ class ScheduledAgent:
         self._steps = 0
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        if self._steps == 0 or (self.period > 0 and self._steps % self.period == 0):
+        if schedule_decides(self._steps, self.period):
             rate = schedule_rate(self.policy.act(obs, info), self.base_rate, self.clock)
             self.reference.clock_rate = rate  # type: ignore[attr-defined]
         self._steps += 1
         return check_action(self.reference.act(obs, info))
+
+    def batched(self, num_envs: int) -> BatchedSchedule | None:
+        """The batch form (:func:`agents.base.batch_agent`): :class:`BatchedSchedule`; None unless the
+        reference's batch form is the compiled LQR and the policy has one."""
+        reference = batch_agent(self.reference, num_envs)
+        policy = batch_agent(self.policy, num_envs)
+        if not isinstance(reference, BatchedLQR) or policy is None:
+            return None
+        return BatchedSchedule(reference, policy, self.base_rate, self.clock, self.period)
+
+
+class BatchedSchedule:
+    """:class:`ScheduledAgent` over N episodes: where :func:`schedule_decides`, the batched policy sets
+    that row's reference clock rate (:func:`schedule_rate`)."""
+
+    def __init__(
+        self, reference: BatchedLQR, policy: BatchAgent, base: float, clock: float, period: int
+    ) -> None:
+        self.reference, self.policy = reference, policy
+        self.base, self.clock, self.period = float(base), float(clock), int(period)
+        self.num_envs = reference.num_envs
+        self.steps = np.zeros(self.num_envs, dtype=np.int64)
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        m = active_rows(self.num_envs, mask)
+        self.reference.reset(m)
+        self.policy.reset(m)
+        self.steps[m] = 0
+
+    def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        run = active_rows(self.num_envs, active)
+        decide = run & schedule_decides(self.steps, self.period)
+        if decide.any():
+            a = self.policy.act(obs, decide)
+            rates = self.reference.clock_rate
+            for i in np.flatnonzero(decide):
+                rates[i] = schedule_rate(a[i], self.base, self.clock)
+            self.reference.set_clock_rate(rates)
+        self.steps[run] += 1
+        return self.reference.act(obs, run)

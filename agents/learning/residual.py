@@ -22,11 +22,19 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from .. import classical
-from ..base import Agent, check_action
+from ..base import Agent, BatchAgent, active_rows, batch_agent, check_actions
 from ..classical.lqr import LQR_PRESETS
 from ..classical.lqr_kernel import BATCHED_PRESETS, BatchedLQR
 
-__all__ = ["ResidualAgent", "ResidualVecEnv", "base_rate_of", "clock_rate_of", "compiled_reference"]
+__all__ = [
+    "BatchedResidual",
+    "ResidualAgent",
+    "ResidualVecEnv",
+    "base_rate_of",
+    "clock_rate_of",
+    "compiled_reference",
+    "residual_command",
+]
 
 #: The env's action entries (slew, telescope, luff, winch); a clocked policy has one more.
 N_JOINTS = 4
@@ -37,6 +45,14 @@ def clock_rate_of(action: np.ndarray, clock: float, base: float) -> Any:
     fifth entry, clipped to [−1, 1]; the last axis of ``action``, so a batch (N, 5) gives (N,)):
     ``base + clock · a₅``, ``base`` the reference's own rate."""
     return base + clock * np.clip(np.asarray(action, dtype=np.float64)[..., N_JOINTS], -1.0, 1.0)
+
+
+def residual_command(reference: np.ndarray, correction: np.ndarray, scale: float) -> np.ndarray:
+    """The residual's command: ``clip(reference + scale · correction[:4], −1, 1)``, float32, over the
+    last axis (one action (4,) or a batch (N, 4); a clocked policy's fifth entry is its clock, not a
+    command). ValueError if it is not finite."""
+    correction = np.asarray(correction)
+    return check_actions(np.asarray(reference) + scale * correction[..., :N_JOINTS])
 
 
 def base_rate_of(reference: Any) -> float:
@@ -143,7 +159,7 @@ class ResidualVecEnv(VecEnvWrapper):
                 for r, a in zip(self.references, actions):
                     r.clock_rate = float(clock_rate_of(a, self.clock, self.base_rate))  # type: ignore[attr-defined]  # before it acts
             ref = np.stack([r.act(o, i) for r, o, i in zip(self.references, self._obs, self._infos)])
-        self.venv.step_async(np.clip(ref + self.scale * actions[:, :N_JOINTS], -1.0, 1.0))
+        self.venv.step_async(residual_command(ref, actions, self.scale))
 
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -198,4 +214,45 @@ class ResidualAgent:
         correction = self.policy.act(obs, info)
         if self.clock > 0:
             self.reference.clock_rate = float(clock_rate_of(correction, self.clock, self.base_rate))  # type: ignore[attr-defined]
-        return check_action(self.reference.act(obs, info) + self.scale * correction[:N_JOINTS])
+        return residual_command(self.reference.act(obs, info), correction, self.scale)
+
+    def batched(self, num_envs: int) -> BatchedResidual | None:
+        """The batch form (:func:`agents.base.batch_agent`): :class:`BatchedResidual` of the batch forms
+        of the reference and the policy; None if either has none, or if the clock's reference is
+        not the compiled LQR."""
+        reference = batch_agent(self.reference, num_envs)
+        policy = batch_agent(self.policy, num_envs)
+        if reference is None or policy is None or (self.clock > 0 and not isinstance(reference, BatchedLQR)):
+            return None
+        return BatchedResidual(reference, policy, self.scale, self.clock, self.base_rate)
+
+
+class BatchedResidual:
+    """:class:`ResidualAgent` over N episodes: the batched reference plus the scaled batched policy
+    (:func:`residual_command`); with ``clock > 0`` the policy's fifth entry sets each reference's clock
+    rate before it acts (:func:`clock_rate_of`)."""
+
+    def __init__(
+        self, reference: BatchAgent, policy: BatchAgent, scale: float, clock: float, base: float = 1.0
+    ) -> None:
+        if clock > 0 and not isinstance(reference, BatchedLQR):
+            raise ValueError("clock: a clocked residual needs the compiled LQR as its reference")
+        self.reference, self.policy, self.scale, self.clock = reference, policy, float(scale), float(clock)
+        self.base = float(base)  # the reference's own clock rate, about which the policy sets it
+        self.num_envs = reference.num_envs
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        self.reference.reset(mask)
+        self.policy.reset(mask)
+
+    def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        run = active_rows(self.num_envs, active)
+        correction = self.policy.act(obs, run)
+        if self.clock > 0:
+            assert isinstance(self.reference, BatchedLQR)
+            rates = self.reference.clock_rate
+            rates[run] = clock_rate_of(correction[run], self.clock, self.base)
+            self.reference.set_clock_rate(rates)
+        out = residual_command(self.reference.act(obs, run), correction, self.scale)
+        out[~run] = 0.0
+        return out

@@ -22,12 +22,13 @@ import numpy as np
 from crane_env.envs.contract import OBSERVATION, OBSERVATION_NO_WIND
 from crane_env.envs.task import ACTION_CURVES, CURVE_LINEAR, curve_commands
 
-from ..base import check_action
+from ..base import active_rows, check_action
 from .compiled_policy import compile_policy
 from .observation_features import check_scales, error_features
 
 __all__ = [
     "LEGACY_OBSERVATION_NAMES",
+    "BatchedPolicy",
     "SB3Agent",
     "observation_adapter",
     "read_run_json",
@@ -350,6 +351,10 @@ class SB3Agent:
         action = self.act_batch(x[None])[0]
         return check_action(action, int(np.size(action)))  # 4, or 5 for a clocked residual's policy
 
+    def batched(self, num_envs: int) -> BatchedPolicy:
+        """The batch form (:func:`agents.base.batch_agent`): :class:`BatchedPolicy`."""
+        return BatchedPolicy(self, num_envs)
+
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic actions (float32 (N, A) in the action space) for N observations (N, D):
         each row the same bits as that observation alone gives (:mod:`.compiled_policy`). ValueError
@@ -385,3 +390,22 @@ class SB3Agent:
             curve_commands(action.astype(np.float64), self._curve, commands)
             action = commands.astype(np.float32)
         return action
+
+
+class BatchedPolicy:
+    """:class:`SB3Agent` over N episodes (stateless): its :meth:`~SB3Agent.act_batch` on the active
+    rows, clipped to [−1, 1]; each row the same bits as :meth:`SB3Agent.act`."""
+
+    def __init__(self, policy: SB3Agent, num_envs: int) -> None:
+        self.policy, self.num_envs = policy, num_envs
+        self.size = int(np.prod(policy.model.action_space.shape))
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Stateless: nothing to forget."""
+
+    def act(self, obs: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        out = np.zeros((self.num_envs, self.size), dtype=np.float32)
+        rows = np.flatnonzero(active_rows(self.num_envs, active))
+        if len(rows):
+            out[rows] = np.clip(self.policy.act_batch(np.asarray(obs)[rows]), -1.0, 1.0)
+        return out
