@@ -112,6 +112,12 @@ def test_written_results_and_leaderboard(records, tmp_path: Path) -> None:  # ty
     assert "| replay |" in board and "| direct_zv |" in board and "paper" in board.splitlines()[0]
     assert (tmp_path / "summary.md").read_text().startswith("# Benchmark")
     assert summarise(records)["tracks"]["paper"]["replay"]["episodes"] == 2
+    # the scores: each agent's median episode return, the sum of its rewards
+    scores = (tmp_path / "scores.md").read_text()
+    block = scores.split("<!-- scores:paper -->")[1].split("<!-- /scores:paper -->")[0]
+    replay = [r.episode_return for r in records if r.track == "paper" and r.agent == "replay"]
+    assert f"| replay | – | 0/2 | {np.median(replay):.0f} |" in block
+    assert "| direct_zv |" in block and "<!-- scores:noisy -->" in scores
 
 
 def test_an_agent_given_twice_runs_once_as_a_track_given_twice_does(tmp_path: Path) -> None:
@@ -183,7 +189,8 @@ def test_the_command_line_end_to_end(tmp_path: Path) -> None:
     for name in ("results.csv", "summary.json", "summary.md", "leaderboard.md", "paper.png", "storm.png"):
         assert (out / name).is_file(), name
     assert "| direct_zv |" in readme.read_text() and "--readme" in readme.read_text()
-    assert sorted(f.name for f in (tmp_path / "figs").iterdir()) == ["paper.png", "storm.png", "summary.md"]
+    figures = ["paper.png", "scores.md", "storm.png", "summary.md"]
+    assert sorted(f.name for f in (tmp_path / "figs").iterdir()) == figures
     assert "4 episodes" not in res.stdout and "8 episodes" in res.stdout
 
 

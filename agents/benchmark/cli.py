@@ -60,15 +60,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--readme", type=Path, default=None, help="also replace this README's leaderboard")
     p.add_argument(
-        "--figures", type=Path, default=None, help="also write the per-track figures and summary.md here"
+        "--figures",
+        type=Path,
+        default=None,
+        help="also write the per-track figures, summary.md and scores.md here",
     )
     return p
-
-
-def _writable(folder: Path) -> str | None:
-    """None if files can be written into ``folder`` (created later, when the results are written),
-    else why not; nothing is created, so a refused command leaves no folder behind."""
-    return output_folder_problem(folder)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -88,14 +85,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     names = list(dict.fromkeys(a.strip() for a in args.agents.split(",") if a.strip()))
     if not names:
         parser.error("--agents: none given")
-    problem = _writable(args.out)
+    problem = output_folder_problem(args.out)
     if problem:
         parser.error(f"--out: cannot write to {args.out}: {problem}")
     if args.readme is not None and not args.readme.is_file():
         parser.error(f"--readme: no such file: {args.readme}")
     if args.readme is not None and (problem := readme_problem(args.readme)):
         parser.error(f"--readme: {args.readme}: {problem}")
-    if args.figures is not None and (problem := _writable(args.figures)):
+    if args.figures is not None and (problem := output_folder_problem(args.figures)):
         parser.error(f"--figures: cannot write to {args.figures}: {problem}")
     for old in (n for n in names if n in ALIASES):  # the old names run under their new ones
         print(
@@ -139,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         make_plots(records, summary, args.out)
     if args.figures is not None:  # the README's copies: the figures and the per-track tables
         make_plots(records, summary, args.figures)
-        (args.figures / "summary.md").write_text((args.out / "summary.md").read_text())
+        for table in ("summary.md", "scores.md"):
+            (args.figures / table).write_text((args.out / table).read_text())
     board = format_leaderboard(summary)
     if args.readme is not None:
         update_readme(args.readme, board, command)

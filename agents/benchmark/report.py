@@ -21,6 +21,7 @@ __all__ = [
     "LEADERBOARD_BEGIN",
     "LEADERBOARD_END",
     "format_leaderboard",
+    "format_scores",
     "format_summary",
     "readme_problem",
     "summarise",
@@ -57,6 +58,9 @@ def summarise(records: Sequence[EpisodeRecord], kinds: Mapping[str, str] | None 
         s["median_time_bound"] = float(np.median([r.metrics.time_bound for r in rs]))
         s["median_max_sway"] = float(np.median([r.metrics.max_sway for r in rs]))
         s["median_fine_precision"] = float(np.median([r.metrics.fine_precision for r in rs]))
+        returns = [r.episode_return for r in rs]
+        s["median_return"] = float(np.median(returns))
+        s["return_p10"], s["return_p90"] = (float(q) for q in np.percentile(returns, [10, 90]))
         out["tracks"].setdefault(track, {})[agent] = s
     return out
 
@@ -92,6 +96,32 @@ def format_summary(summary: Mapping[str, Any]) -> str:
                 f"| {_f(s['median_fine_precision'], 2)} | {_f(s['median_max_sway'], 1, '°')} | {_failures(s['failures'])} |"
             )
         lines.append("")
+    return "\n".join(lines)
+
+
+def format_scores(summary: Mapping[str, Any]) -> str:
+    """Per track, what a score means: each agent's strict successes beside its episode return (the
+    sum of the env's rewards: median, and the 10th–90th percentile range), between markers
+    ``<!-- scores:TRACK -->`` and ``<!-- /scores:TRACK -->`` that the docs' track pages include."""
+    kinds = summary.get("kinds") or {}
+    lines = ["# Scores per track: strict success and episode return", ""]
+    for track, agents in summary["tracks"].items():
+        first = next(iter(agents.values()))
+        lines += [
+            f"## {track}",
+            "",
+            f"<!-- scores:{track} -->",
+            f"{first['episodes']} episodes per agent (seeds {first['seeds']}).",
+            "",
+            "| agent | kind | success | median return | return, 10th–90th percentile |",
+            "|---|---|---|---|---|",
+        ]
+        for agent, s in agents.items():
+            lines.append(
+                f"| {agent} | {kinds.get(agent, '–')} | {s['successes']}/{s['episodes']} "
+                f"| {s['median_return']:.0f} | {s['return_p10']:.0f} to {s['return_p90']:.0f} |"
+            )
+        lines += [f"<!-- /scores:{track} -->", ""]
     return "\n".join(lines)
 
 
@@ -147,14 +177,15 @@ def write_outputs(
     meta: Mapping[str, Any],
     kinds: Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
-    """Write results.csv, summary.json (with ``meta``: the command, seeds, timing), summary.md and
-    leaderboard.md into ``out``; returns the summary (``kinds`` as in :func:`summarise`)."""
+    """Write results.csv, summary.json (with ``meta``: the command, seeds, timing), summary.md,
+    scores.md and leaderboard.md into ``out``; returns the summary (``kinds`` as in :func:`summarise`)."""
     out.mkdir(parents=True, exist_ok=True)
     write_results_csv(records, out / "results.csv")
     summary = summarise(records, kinds)
     (out / "summary.json").write_text(json.dumps(_jsonable({**meta, **summary}), indent=2) + "\n")
     (out / "summary.md").write_text(format_summary(summary) + "\n")
     (out / "leaderboard.md").write_text(format_leaderboard(summary) + "\n")
+    (out / "scores.md").write_text(format_scores(summary) + "\n")
     return summary
 
 
