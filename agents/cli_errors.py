@@ -22,6 +22,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from .registry import load_agent
+
 __all__ = [
     "CliParser",
     "at_least",
@@ -80,8 +82,6 @@ def at_least(low: int) -> Any:
 def load_agents(parser: argparse.ArgumentParser, names: Sequence[str], option: str) -> list[Any]:
     """Each of ``names`` loaded with :func:`agents.load_agent`, before any work; one that does not load
     is a usage error naming ``option`` and the agent."""
-    from .registry import load_agent
-
     loaded = []
     for name in names:
         try:

@@ -17,11 +17,11 @@ import importlib.util
 from collections.abc import Sequence
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-from .benchmark.cli import _writable
 from .benchmark.tracks import track
-from .cli_errors import CliParser
+from .cli_errors import CliParser, output_folder_problem
 from .registry import load_agent
 
 __all__ = ["main", "record_episode", "write_frames"]
@@ -33,8 +33,6 @@ def record_episode(
     """The rgb frames (uint8 (H, W, 3)) of one episode of ``agent_spec`` on ``track_name``, every
     ``every``-th step from the reset and the last; the env's ``render_fps`` (frames per simulated
     second); the steps the episode took."""
-    import gymnasium as gym
-
     agent = load_agent(agent_spec)
     env = gym.make(track(track_name).id, render_mode="rgb_array")
     try:
@@ -92,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         track(args.track)
     except ValueError as exc:
         parser.error(str(exc))
-    if problem := _writable(args.out.parent):
+    if problem := output_folder_problem(args.out.parent):
         parser.error(f"--out: cannot write to {args.out.parent}: {problem}")
     try:
         load_agent(args.agent)

@@ -196,11 +196,16 @@ def test_no_subpackage_init_imports_its_way_back_into_the_subpackage() -> None:
 
 
 #: The folders whose modules import the project's own modules at the top of the module only.
-TOP_IMPORT_FOLDERS = ("crane_env", "agents/classical", "agents/benchmark")
+TOP_IMPORT_FOLDERS = ("crane_env", "agents")
 
 #: The in-function imports of project modules those folders keep, as (module, imported module) with
-#: the reason. An entry is added only with a reason a reader can check; none is needed today.
-IN_FUNCTION_ALLOWED: dict[tuple[str, str], str] = {}
+#: the reason. An entry is added only with a reason a reader can check.
+IN_FUNCTION_ALLOWED: dict[tuple[str, str], str] = {
+    ("agents.registry", "agents.learning.residual"): (
+        "the residual's training wrapper imports stable-baselines3 (the train extra), which `import "
+        "agents` must not need: only loading a residual model does"
+    ),
+}
 
 
 def test_the_in_function_import_reader_finds_imports_inside_functions_only(tmp_path: Path) -> None:
@@ -227,8 +232,7 @@ def test_the_in_function_import_reader_finds_imports_inside_functions_only(tmp_p
 
 
 def test_the_project_modules_are_imported_at_the_top_of_the_module() -> None:
-    """In ``crane_env/``, ``agents/classical/`` and ``agents/benchmark/`` an import of a project module
-    sits at the top of the module (one direction, visible to the import graph), unless it is in the
+    """In ``crane_env/`` and ``agents/`` an import of a project module sits at the top of the module (one direction, visible to the import graph), unless it is in the
     explicit :data:`IN_FUNCTION_ALLOWED`."""
     modules = project_modules()
     found = set()

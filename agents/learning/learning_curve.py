@@ -21,10 +21,16 @@ import math
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+import crane_env  # noqa: F401  (registers the ids)
+
 from ..cli_errors import CliParser, output_file_problem
-from .training import read_evaluations
+from ..registry import load_agent
+from ..rollout import run_episode
+from .clock_schedule import schedule_reward
+from .run_folder import read_evaluations
 
 __all__ = ["main", "plot_learning_curves", "plot_selection_curves"]
 
@@ -41,12 +47,6 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     sub-environment each, seeded ``seed + i``). For a clock schedule's run the return is the schedule's
     (:func:`agents.learning.clock_schedule.schedule_reward`: minus the settle time), not the env's; for a paired
     schedule, less the schedule's reference's own on the same episode (0 for the reference itself)."""
-    import gymnasium as gym
-
-    import crane_env  # noqa: F401  (registers the ids)
-
-    from ..registry import load_agent
-
     meta = json.loads((run / "run.json").read_text())
     hp = meta["hyperparams"]
     first, last = meta["selection_seeds"]
@@ -59,9 +59,6 @@ def reference_returns(run: Path, agent_name: str) -> np.ndarray:
     for seed in range(first, last + 1):
         env = gym.make(hp.get("env_id", "CraneWind-v0"), **dict(kwargs or {}))
         if scheduled:  # the schedule's return: from the episode's strict metrics
-            from ..rollout import run_episode
-            from .clock_schedule import schedule_reward
-
             record = run_episode(env, agent, seed, track="evaluation", agent_name=agent_name)
             advantage = schedule_reward(record.metrics)
             if meta["schedule"].get("paired"):  # less the schedule's own reference on the episode

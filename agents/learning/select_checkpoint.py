@@ -48,10 +48,10 @@ from crane_env.envs.tracks import SELECTION_SEEDS
 from ..base import Agent
 from ..benchmark import EpisodeRecord, resolve_tracks
 from ..benchmark import run as run_benchmark
-from ..benchmark.cli import _writable
-from ..cli_errors import CliParser, at_least
+from ..cli_errors import CliParser, at_least, output_folder_problem
+from ..registry import load_agent, with_reference
+from .run_folder import atomic_save
 from .sb3_agent import SB3Agent, read_run_json, zoo_meta, zoo_params_of
-from .training import atomic_save
 
 __all__ = ["candidates", "main", "run_meta", "score"]
 
@@ -126,16 +126,12 @@ def _load_candidate(spec: str) -> Agent:
     the benchmark's worker processes can load it), or of a comparison (``--against``): a name for
     :func:`agents.load_agent`."""
     if "|" not in spec:
-        from ..registry import load_agent
-
         return load_agent(spec)
     run, model, stats = spec.split("|")
     return _agent(Path(run), Path(model), Path(stats) if stats else None)
 
 
 def _agent(run: Path, model: Path, stats: Path | None) -> Agent:
-    from ..registry import with_reference
-
     policy = SB3Agent(model, stats=stats)
     meta = run_meta(run)
     agent = with_reference(policy, meta, model.stem)
@@ -148,7 +144,7 @@ def _copy(src: Path, dst: Path) -> None:
     atomic_save(dst, lambda tmp: shutil.copyfile(src, tmp))
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> CliParser:
     parser = CliParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="run folder of train.py, or an rl-zoo3 log folder")
     parser.add_argument(
@@ -170,7 +166,12 @@ def main(argv: list[str] | None = None) -> int:
         default="",
         help="comma-separated agents scored on the same episodes for comparison, never shipped",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _checked(args: Any, parser: CliParser) -> tuple[list[str], list[int], list[Any], list[Any]]:
+    """Every usage error before any episode (one line, exit status 2): (the agents to compare with,
+    the seeds, the tracks, the run's candidates within ``--last`` and ``--stride``)."""
     # a name given twice is scored once, as the benchmark does
     against = list(dict.fromkeys(a.strip() for a in args.against.split(",") if a.strip()))
     if any("|" in a for a in against):
@@ -191,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--stride: expected an integer >= 1, got {args.stride}")
     if not args.run.is_dir():
         parser.error(f"{args.run}: no such folder")
-    # every usage error before any episode: the run's own files, then where the winner goes
+    # the run's own files, then where the winner goes
     try:
         run_meta(args.run)
         found = candidates(args.run)
@@ -199,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     if not found:
         parser.error(f"{args.run}: no checkpoints or final model")
-    if problem := _writable(args.out):
+    if problem := output_folder_problem(args.out):
         parser.error(f"--out: cannot write to {args.out}: {problem}")
     for name in against:
         try:
@@ -210,63 +211,76 @@ def main(argv: list[str] | None = None) -> int:
         found = found[-args.last :]
     if args.stride > 1:  # the final model (last, as the most steps) is kept whatever the stride
         found = [c for i, c in enumerate(found) if i % args.stride == 0 or i == len(found) - 1]
+    return against, seeds, tracks, found
+
+
+def _loadable(run: Path, found: list[Any]) -> tuple[list[Any], list[dict[str, Any]]]:
+    """The candidates that load (tried now, not in a worker that would abort the whole selection),
+    and the others with why."""
     loadable, skipped = [], []
-    for candidate in found:  # now, not in a worker that would abort the whole selection
+    for candidate in found:
         try:
-            _agent(args.run, candidate[1], candidate[2])
+            _agent(run, candidate[1], candidate[2])
         except Exception as exc:  # noqa: BLE001 - a damaged file of any kind: skip that one
             print(f"select_checkpoint: skipping {candidate[1].name}: {exc}", file=sys.stderr)
             skipped.append({"steps": candidate[0], "model": str(candidate[1]), "error": str(exc)})
             continue
         loadable.append(candidate)
-    if not loadable:
-        parser.error(f"{args.run}: none of the {len(found)} candidates loads (see above)")
-    found = loadable
-    scores: list[dict[str, Any]] = []
+    return loadable, skipped
+
+
+def _line(s: dict[str, Any]) -> str:
+    return (
+        f"success {s['success_rate']:.0%}, settle excess {s['track_settle_excess']:.2f} s "
+        f"(track medians' mean; pooled {s['median_settle_excess']:.1f} s), "
+        f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
+    )
+
+
+def _ship(run: Path, out: Path, best: dict[str, Any], found: list[Any], selection: str) -> None:
+    """Copy the winner (its model, its statistics, the run's run.json) and ``selection`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    stats = next(st for steps, m, st in found if str(m) == best["model"])
+    if stats is not None:
+        _copy(stats, out / "best_model_vecnormalize.pkl")
+    elif (out / "best_model_vecnormalize.pkl").exists():  # an older selection's: not this model's
+        (out / "best_model_vecnormalize.pkl").unlink()
+    _copy(Path(best["model"]), out / "best_model.zip")
+    if (run / "run.json").is_file():
+        _copy(run / "run.json", out / "run.json")
+    else:  # an rl-zoo3 run: its config as run.json, so the shipped folder loads as a train.py run
+        meta = json.dumps(run_meta(run), indent=2, default=str)
+        atomic_save(out / "run.json", lambda tmp: Path(tmp).write_text(meta))
+    atomic_save(out / "selection.json", lambda tmp: Path(tmp).write_text(selection))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    against, seeds, tracks, found = _checked(args, parser)
+    found, skipped = _loadable(args.run, found)
+    if not found:
+        parser.error(f"{args.run}: none of the {len(found) + len(skipped)} candidates loads (see above)")
     specs = [f"{args.run}|{model}|{stats or ''}" for _, model, stats in found]
     records = run_benchmark(specs + against, tracks, seeds, workers=args.workers, loader=_load_candidate)
     compared = [{"agent": name, **score([r for r in records if r.agent == name])} for name in against]
     for s in compared:
-        print(
-            f"{s['agent']:>16}: success {s['success_rate']:.0%}, settle excess {s['track_settle_excess']:.2f} s "
-            f"(track medians' mean; pooled {s['median_settle_excess']:.1f} s), "
-            f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
-        )
+        print(f"{s['agent']:>16}: {_line(s)}")
+    scores: list[dict[str, Any]] = []
     for (steps, model, _), spec in zip(found, specs):
-        s = {"steps": steps, "model": str(model), **score([r for r in records if r.agent == spec])}
-        scores.append(s)
-        print(
-            f"{steps:>10,d} steps: success {s['success_rate']:.0%}, settle excess {s['track_settle_excess']:.2f} s "
-            f"(pooled {s['median_settle_excess']:.1f} s), "
-            f"final error {s['median_final_error']:.3f} m, residual {s['median_residual_amplitude']:.3f} m"
-        )
+        scores.append({"steps": steps, "model": str(model), **score([r for r in records if r.agent == spec])})
+        print(f"{steps:>10,d} steps: {_line(scores[-1])}")
     best = min(scores, key=lambda s: (-s["success_rate"], s["track_settle_excess"], s["median_final_error"]))
-    args.out.mkdir(parents=True, exist_ok=True)
-    stats = next(st for steps, m, st in found if str(m) == best["model"])
-    if stats is not None:
-        _copy(stats, args.out / "best_model_vecnormalize.pkl")
-    elif (args.out / "best_model_vecnormalize.pkl").exists():  # an older selection's: not this model's
-        (args.out / "best_model_vecnormalize.pkl").unlink()
-    _copy(Path(best["model"]), args.out / "best_model.zip")
-    if (args.run / "run.json").is_file():
-        _copy(args.run / "run.json", args.out / "run.json")
-    else:  # an rl-zoo3 run: its config as run.json, so the shipped folder loads as a train.py run
-        meta = json.dumps(run_meta(args.run), indent=2, default=str)
-        atomic_save(args.out / "run.json", lambda tmp: Path(tmp).write_text(meta))
-    selection = json.dumps(
-        {
-            "episodes": args.episodes,
-            "seed": args.seed,
-            "tracks": [t.name for t in tracks],
-            "best": best,
-            "scores": scores,
-            "against": compared,
-            "skipped": skipped,  # the candidates that did not load, and why
-        },
-        indent=2,
-        default=str,
-    )
-    atomic_save(args.out / "selection.json", lambda tmp: Path(tmp).write_text(selection))
+    selection = {
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "tracks": [t.name for t in tracks],
+        "best": best,
+        "scores": scores,
+        "against": compared,
+        "skipped": skipped,  # the candidates that did not load, and why
+    }
+    _ship(args.run, args.out, best, found, json.dumps(selection, indent=2, default=str))
     print(f"best: {best['steps']:,d} steps -> {args.out}")
     return 0
 

@@ -55,6 +55,8 @@ from typing import Any
 
 from crane_env.envs.tracks import SELECTION_SEEDS
 
+from ..benchmark import resolve_tracks, summarise, write_outputs
+from ..benchmark import run as run_benchmark
 from ..cli_errors import CliParser
 from ..learning import training
 
@@ -221,9 +223,6 @@ def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None)
     """Benchmark the model a train.py run kept on the paper track, at the trial's wind level and with
     its load setting, on selection seeds (a sweep chooses between configurations, so it never looks
     at evaluation seeds); the per-episode results go to ``out`` if given."""
-    from ..benchmark import resolve_tracks, write_outputs
-    from ..benchmark import run as run_benchmark
-
     bench = params.get("_benchmark", {})
     env_kwargs = {k: params[k] for k in ENV_KEYS if k in params}
     if "wind_speed" in env_kwargs and not isinstance(env_kwargs["wind_speed"], (int, float)):
@@ -236,8 +235,6 @@ def trial_metrics(run: Path, params: Mapping[str, Any], out: Path | None = None)
     if out is not None:
         summary = write_outputs(records, out, {"run": str(run), "env_kwargs": env_kwargs})
     else:
-        from ..benchmark import summarise
-
         summary = summarise(records)
     entry = summary["tracks"]["paper"][str(run)]
     return {
