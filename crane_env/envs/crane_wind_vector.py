@@ -220,7 +220,9 @@ class CraneWindVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
 
         n, o = self.num_envs, self.options
-        self._config = o.config_array()
+        # the config table of the episodes' tracks, one row here, and each sub-environment's row in it
+        self._config = o.config_array()[None, :]
+        self._track_of = np.zeros(n, dtype=np.int64)
         self._states = np.zeros((n, task.STATE_LEN))
         self._episodes_arr = np.zeros((n, task.EPISODE_LEN))
         self._streams = np.zeros((n, task.N_STREAMS), dtype=np.uint64)
@@ -277,6 +279,7 @@ class CraneWindVectorEnv(VectorEnv):
             self._episodes_arr,
             self._streams,
             self._config,
+            self._track_of,
             self._obs,
             self._infos,
             self._scratch,
@@ -367,6 +370,7 @@ class CraneWindVectorEnv(VectorEnv):
             self._episodes_arr,
             self._streams,
             self._config,
+            self._track_of,
             self._actions,
             self._obs,
             self._infos,

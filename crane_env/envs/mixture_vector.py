@@ -12,46 +12,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 
-from . import contract, task
+from . import contract
 from .crane_wind import observation_space_for
-from .crane_wind_vector import CraneWindVectorEnv, batch_stepper
+from .crane_wind_vector import CraneWindVectorEnv
 from .episode import EnvOptions, draw_episode
 from .mixture import ALL_TRACKS, chosen_tracks
 
-__all__ = ["TrackMixtureVectorEnv", "TrackStep"]
-
-
-class TrackStep:
-    """The mixture's kernel call, with :func:`~.task.step_batch`'s arguments (``config`` is then the
-    table of the tracks' configs): environment ``i`` steps on row ``track_of[i]``. Serial, or on
-    ``num_threads`` of numba's threads (restored after each call); picklable."""
-
-    def __init__(self, track_of: np.ndarray, num_threads: int) -> None:
-        self.track_of = track_of  # the env's own array, updated in place at every reset
-        self.num_threads = num_threads
-
-    def __call__(
-        self,
-        states: np.ndarray,
-        episodes: np.ndarray,
-        streams: np.ndarray,
-        configs: np.ndarray,
-        *outputs: np.ndarray,
-    ) -> None:
-        if self.num_threads == 1:
-            task.step_batch_tracks(states, episodes, streams, configs, self.track_of, *outputs)
-            return
-        before = numba.get_num_threads()
-        numba.set_num_threads(self.num_threads)
-        try:
-            task.step_batch_tracks_parallel(states, episodes, streams, configs, self.track_of, *outputs)
-        finally:
-            numba.set_num_threads(before)
+__all__ = ["TrackMixtureVectorEnv"]
 
 
 class TrackMixtureVectorEnv(CraneWindVectorEnv):
@@ -113,12 +84,8 @@ class TrackMixtureVectorEnv(CraneWindVectorEnv):
         #: Each track's :class:`~crane_env.envs.episode.EnvOptions`, in the order of ``track_names``.
         self.track_options: tuple[EnvOptions, ...] = tuple(track_options)
         self._labels = np.array(self.track_names, dtype=object)
+        # one config row per track: the kernel steps sub-environment i on row self._track_of[i]
         self._config = np.stack([o.config_array() for o in track_options])
-        self._track_of = np.zeros(self.num_envs, dtype=np.int64)
-        track_of = self._track_of
-        self._step_batch = batch_stepper(
-            self.num_envs, self.num_threads, TrackStep(track_of, 1), lambda k: TrackStep(track_of, k)
-        )
 
     @property
     def tracks(self) -> tuple[str, ...]:
@@ -148,21 +115,6 @@ class TrackMixtureVectorEnv(CraneWindVectorEnv):
                 episode_options = hook(int(i)) or episode_options
             self._start_episode(i, draw_episode(episode_rng, episode_options))
         self._start(indices)
-
-    def _start(self, indices: np.ndarray) -> None:
-        codes = np.zeros(len(indices), dtype=np.int64)
-        task.reset_batch_tracks(
-            np.asarray(indices, dtype=np.int64),
-            self._states,
-            self._episodes_arr,
-            self._streams,
-            self._config,
-            self._track_of,
-            self._obs,
-            self._infos,
-            self._scratch,
-            codes,
-        )
 
     def _batch_info(self, mask: np.ndarray, copy: bool = False) -> dict[str, Any]:
         infos = contract.info_dict(self._infos, mask, copy=copy)

@@ -462,24 +462,6 @@ def reset_one(
 
 
 @njit(cache=True, error_model="numpy")
-def reset_batch(
-    indices: np.ndarray,
-    states: np.ndarray,
-    episodes: np.ndarray,
-    streams: np.ndarray,
-    config: np.ndarray,
-    obs: np.ndarray,
-    infos: np.ndarray,
-    scratch: np.ndarray,
-    codes: np.ndarray,
-) -> None:
-    """:func:`reset_one` for the environments ``indices`` of a batch (one call for all of them)."""
-    for j in range(indices.shape[0]):
-        i = indices[j]
-        codes[j] = reset_one(states[i], episodes[i], streams[i], config, obs[i], infos[i], scratch[i])
-
-
-@njit(cache=True, error_model="numpy")
 def curve_commands(action: np.ndarray, curve: int, out: np.ndarray) -> None:
     """The normalised commands (-) of ``action`` (its last axis the four joints; clipped to [−1, 1])
     through the curve with code ``curve`` (:data:`ACTION_CURVES`), into ``out`` of the same shape.
@@ -689,53 +671,13 @@ def step_one(
     return reward, code
 
 
-# Two drivers on purpose: compiling one Python function twice (with and without parallel=True) would
-# share one numba cache entry, and a cached parallel build could be loaded for the serial one.
+# The batch drivers: environment ``i`` steps on row ``track_of[i]`` of ``configs``, the table of its
+# tracks' configs; one track (crane_env.envs.crane_wind_vector) is a table of one row, all rows 0, so
+# the single track and the mixture (crane_env.envs.mixture_vector) share them. Serial and parallel are
+# two functions on purpose: compiling one Python function twice (with and without parallel=True)
+# would share one numba cache entry, and a cached parallel build could be loaded for the serial one.
 @njit(cache=True, error_model="numpy")
-def step_batch(
-    states: np.ndarray,
-    episodes: np.ndarray,
-    streams: np.ndarray,
-    config: np.ndarray,
-    actions: np.ndarray,
-    obs: np.ndarray,
-    infos: np.ndarray,
-    scratch: np.ndarray,
-    rewards: np.ndarray,
-    codes: np.ndarray,
-) -> None:
-    """:func:`step_one` over a batch, serially (the vector env's default: threads wait on each other on
-    shared cores)."""
-    for i in range(states.shape[0]):
-        rewards[i], codes[i] = step_one(
-            states[i], episodes[i], streams[i], config, actions[i], obs[i], infos[i], scratch[i]
-        )
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def step_batch_parallel(
-    states: np.ndarray,
-    episodes: np.ndarray,
-    streams: np.ndarray,
-    config: np.ndarray,
-    actions: np.ndarray,
-    obs: np.ndarray,
-    infos: np.ndarray,
-    scratch: np.ndarray,
-    rewards: np.ndarray,
-    codes: np.ndarray,
-) -> None:
-    """:func:`step_one` over a batch, environments spread over numba's threads."""
-    for i in prange(states.shape[0]):
-        rewards[i], codes[i] = step_one(
-            states[i], episodes[i], streams[i], config, actions[i], obs[i], infos[i], scratch[i]
-        )
-
-
-# The mixture of tracks (crane_env.envs.mixture_vector): one config row per track, each environment
-# stepped with its episode's row. Separate drivers, so the single-track ones keep their signatures.
-@njit(cache=True, error_model="numpy")
-def reset_batch_tracks(
+def reset_batch(
     indices: np.ndarray,
     states: np.ndarray,
     episodes: np.ndarray,
@@ -747,7 +689,8 @@ def reset_batch_tracks(
     scratch: np.ndarray,
     codes: np.ndarray,
 ) -> None:
-    """:func:`reset_batch` with environment ``i`` on config row ``track_of[i]`` of ``configs``."""
+    """:func:`reset_one` for the environments ``indices`` of a batch (one call for all of them), each on
+    its config row ``track_of[i]`` of ``configs``."""
     for j in range(indices.shape[0]):
         i = indices[j]
         codes[j] = reset_one(
@@ -756,7 +699,7 @@ def reset_batch_tracks(
 
 
 @njit(cache=True, error_model="numpy")
-def step_batch_tracks(
+def step_batch(
     states: np.ndarray,
     episodes: np.ndarray,
     streams: np.ndarray,
@@ -769,7 +712,8 @@ def step_batch_tracks(
     rewards: np.ndarray,
     codes: np.ndarray,
 ) -> None:
-    """:func:`step_batch` with environment ``i`` on config row ``track_of[i]`` of ``configs``."""
+    """:func:`step_one` over a batch, serially (the vector env's default: threads wait on each other on
+    shared cores), each environment on its config row ``track_of[i]`` of ``configs``."""
     for i in range(states.shape[0]):
         rewards[i], codes[i] = step_one(
             states[i], episodes[i], streams[i], configs[track_of[i]], actions[i], obs[i], infos[i], scratch[i]
@@ -777,7 +721,7 @@ def step_batch_tracks(
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def step_batch_tracks_parallel(
+def step_batch_parallel(
     states: np.ndarray,
     episodes: np.ndarray,
     streams: np.ndarray,
@@ -790,7 +734,7 @@ def step_batch_tracks_parallel(
     rewards: np.ndarray,
     codes: np.ndarray,
 ) -> None:
-    """:func:`step_batch_tracks` over numba's threads."""
+    """:func:`step_batch` over numba's threads."""
     for i in prange(states.shape[0]):
         rewards[i], codes[i] = step_one(
             states[i], episodes[i], streams[i], configs[track_of[i]], actions[i], obs[i], infos[i], scratch[i]
@@ -808,11 +752,8 @@ __all__ = [
     "SCRATCH_LEN",
     "STATE_LEN",
     "reset_batch",
-    "reset_batch_tracks",
     "reset_one",
     "step_batch",
     "step_batch_parallel",
-    "step_batch_tracks",
-    "step_batch_tracks_parallel",
     "step_one",
 ]
