@@ -178,20 +178,8 @@ def episode_metrics(
         ValueError: naming the argument, for a wrong shape, a non-finite or out-of-range value, times
             not strictly increasing, or an ``episode_end`` that disagrees with the samples.
     """
-    t = _array(time, "time", (None,))
+    t, c, s, goal = _samples(time, com, sway, target)
     n = t.size
-    if n == 0:
-        raise ValueError("time must have at least one sample, got 0")
-    if n > 1 and not np.all(np.diff(t) > 0):
-        k = int(np.flatnonzero(~(np.diff(t) > 0))[0])
-        raise ValueError(
-            f"time must be strictly increasing, got time[{k}]={t[k]} >= time[{k + 1}]={t[k + 1]}"
-        )
-    c = _array(com, "com", (n, 3))
-    s = _array(sway, "sway", (n,))
-    if np.any(s < 0):
-        raise ValueError(f"sway must be >= 0 (an angle from the vertical, rad), got min {s.min()}")
-    goal = _array(target, "target", (3,))
     if failure is not None and not (isinstance(failure, str) and failure):
         raise ValueError(f"failure must be None or a non-empty failure name, got {failure!r}")
     bound = _positive(time_bound, "time_bound")
@@ -200,32 +188,10 @@ def episode_metrics(
     fine = _positive(fine_tolerance, "fine_tolerance")
     coarse = _positive(coarse_tolerance, "coarse_tolerance")
     t_end = float(t[-1])
-    if episode_end is None:
-        end = t_end
-    else:
-        if isinstance(episode_end, bool) or not isinstance(
-            episode_end, (int, float, np.integer, np.floating)
-        ):
-            raise ValueError(f"episode_end must be a real number or None, got {episode_end!r}")
-        end = float(episode_end)
-        if not math.isfinite(end):
-            raise ValueError(f"episode_end must be finite, got {episode_end!r}")
-        if failure is None and abs(end - t_end) > TIME_EPS:
-            raise ValueError(
-                f"episode_end={end} s but the samples end at {t_end} s without a failure: "
-                "a completed episode's samples must reach its scheduled end"
-            )
-        if end < t_end - TIME_EPS:
-            raise ValueError(f"episode_end={end} s is before the last sample at {t_end} s")
+    end = _episode_end(episode_end, t_end, failure)
 
     distance = np.linalg.norm(c - goal, axis=1)  # m
-    outside = np.flatnonzero(distance > tol)
-    if outside.size == 0:
-        t_s = float(t[0])
-    elif outside[-1] == n - 1:
-        t_s = math.nan
-    else:
-        t_s = float(t[outside[-1] + 1])
+    t_s = _settle_time(t, distance, tol)
     settled = failure is None and math.isfinite(t_s) and t_s <= end - hold_s + TIME_EPS
 
     # the last `hold` s: from the last sample at or before t_end - hold (the first, if the episode is
@@ -252,6 +218,59 @@ def episode_metrics(
         episode_end=end,
         end_time=t_end,
     )
+
+
+def _samples(
+    time: np.ndarray | Sequence[float],
+    com: np.ndarray | Sequence[Sequence[float]],
+    sway: np.ndarray | Sequence[float],
+    target: np.ndarray | Sequence[float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`episode_metrics`' samples as float arrays, their shapes and values checked."""
+    t = _array(time, "time", (None,))
+    n = t.size
+    if n == 0:
+        raise ValueError("time must have at least one sample, got 0")
+    if n > 1 and not np.all(np.diff(t) > 0):
+        k = int(np.flatnonzero(~(np.diff(t) > 0))[0])
+        raise ValueError(
+            f"time must be strictly increasing, got time[{k}]={t[k]} >= time[{k + 1}]={t[k + 1]}"
+        )
+    c = _array(com, "com", (n, 3))
+    s = _array(sway, "sway", (n,))
+    if np.any(s < 0):
+        raise ValueError(f"sway must be >= 0 (an angle from the vertical, rad), got min {s.min()}")
+    return t, c, s, _array(target, "target", (3,))
+
+
+def _settle_time(t: np.ndarray, distance: np.ndarray, tolerance: float) -> float:
+    """t_s (s): the earliest sample time from which every sample to the end is within ``tolerance``
+    (m) of the target; NaN if the last is not."""
+    outside = np.flatnonzero(distance > tolerance)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == t.size - 1:
+        return math.nan
+    return float(t[outside[-1] + 1])
+
+
+def _episode_end(episode_end: float | None, t_end: float, failure: str | None) -> float:
+    """T_end (s): ``episode_end`` checked against the last sample's time ``t_end``, or ``t_end``."""
+    if episode_end is None:
+        return t_end
+    if isinstance(episode_end, bool) or not isinstance(episode_end, (int, float, np.integer, np.floating)):
+        raise ValueError(f"episode_end must be a real number or None, got {episode_end!r}")
+    end = float(episode_end)
+    if not math.isfinite(end):
+        raise ValueError(f"episode_end must be finite, got {episode_end!r}")
+    if failure is None and abs(end - t_end) > TIME_EPS:
+        raise ValueError(
+            f"episode_end={end} s but the samples end at {t_end} s without a failure: "
+            "a completed episode's samples must reach its scheduled end"
+        )
+    if end < t_end - TIME_EPS:
+        raise ValueError(f"episode_end={end} s is before the last sample at {t_end} s")
+    return end
 
 
 def _median(values: Sequence[float]) -> float:

@@ -648,6 +648,20 @@ def _write_markdown(
         ),
         f"- residual sway: the largest sway angle in the last {RESIDUAL_WINDOW:g} s of the run",
         "",
+        *_runs_table(rows),
+        *_differences_table(diffs),
+        *_variations_table(variations),
+        "## Figures",
+        "",
+        *(f"- `{p.name}`" for p in figures),
+        "",
+    ]
+    path.write_text("\n".join(md), encoding="utf-8")
+    files.append(path)
+
+
+def _runs_table(rows: list[dict]) -> list[str]:
+    md = [
         "## Runs",
         "",
         (
@@ -662,8 +676,11 @@ def _write_markdown(
             f"| {r['area_mode']} | {r['max_wind_force_N']:.1f} | {r['max_sway_deg']:.3f} "
             f"| {r['residual_sway_deg']:.3f} | {r['max_effective_area_m2']:.3f} | {r['failure']} |"
         )
-    md += [
-        "",
+    return [*md, ""]
+
+
+def _differences_table(diffs: list[dict]) -> list[str]:
+    md = [
         "## Paper's stated wind-force differences",
         "",
         (
@@ -681,8 +698,11 @@ def _write_markdown(
             f"| {d['variant']} | {d['wind_speed_m_s']:g} | {d['paper_N']:.0f} | {d['ours_N']:.1f} "
             f"| {d['ours_over_paper']:.2f} | {d['time_of_max_s']:.2f} | {d['fixed_force_N']:.1f} |"
         )
-    md += [
-        "",
+    return [*md, ""]
+
+
+def _variations_table(variations: list[dict]) -> list[str]:
+    md = [
         "## Percentage variation of C in the work cycle",
         "",
         (
@@ -700,11 +720,7 @@ def _write_markdown(
             f"| {v['direction']} | {v['wind_speed_m_s']:g} | {v['coordinate']} | {v['max_abs_percent']:.2f} "
             f"| {v['max_abs_deviation_m']:.3f} |"
         )
-    md += ["", "## Figures", ""]
-    md += [f"- `{p.name}`" for p in figures]
-    md.append("")
-    path.write_text("\n".join(md), encoding="utf-8")
-    files.append(path)
+    return [*md, ""]
 
 
 # ----------------------------------------------------------------------------------------------------

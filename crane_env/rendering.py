@@ -542,8 +542,40 @@ class CraneRenderer:
         self._font_fail.set_bold(True)
 
         # camera: fixed for the renderer's life, framed on the crane's working envelope
-        if crane is None:
-            crane = CraneParams()
+        self._frame_camera(
+            crane or CraneParams(), azimuth_deg, elevation_deg, camera_distance, scene_radius, scene_height
+        )
+        self._ground_jacobian = self._ground_plane_jacobian()
+
+        self.surface = pygame.Surface((self.width, self.height))
+        self._background = self._make_background()
+        self._carrier = self._carrier_boxes()
+        hud_w, hud_h = round(0.33 * self.width), round(0.205 * self.height)
+        self._hud_panel = self._panel(hud_w, hud_h)
+        #: Screen rectangle (x, y, w, h) (px) of the text readouts in the top-left corner.
+        self.hud_rect = (round(0.015 * self.width), round(0.02 * self.height), hud_w, hud_h)
+        inset = round(min(0.3 * self.height, 0.26 * self.width))
+        #: Screen rectangle (x, y, w, h) (px) of the wind inset in the top-right corner.
+        self.wind_inset_rect = (
+            self.width - inset - round(0.015 * self.width),
+            round(0.02 * self.height),
+            inset,
+            inset,
+        )
+        self._wind_panel = self._panel(inset, inset)
+        self.window: pygame.Surface | None = None
+        self.clock: pygame.time.Clock | None = None
+
+    def _frame_camera(
+        self,
+        crane: CraneParams,
+        azimuth_deg: float,
+        elevation_deg: float,
+        camera_distance: float | None,
+        scene_radius: float | None,
+        scene_height: float | None,
+    ) -> None:
+        """The fixed camera, framed on ``crane``'s working envelope (angles in degrees, lengths in m)."""
         #: The envelope the camera is framed on (:func:`working_envelope`).
         self.envelope = working_envelope(crane, radius=scene_radius, height=scene_height)
         #: Length of the boom's base section as drawn (m): the crane's shortest boom.
@@ -566,26 +598,6 @@ class CraneRenderer:
             self.envelope.points(),
             (0.03 * self.width, top_margin, 0.03 * self.width, 0.03 * self.height),
         )
-        self._ground_jacobian = self._ground_plane_jacobian()
-
-        self.surface = pygame.Surface((self.width, self.height))
-        self._background = self._make_background()
-        self._carrier = self._carrier_boxes()
-        hud_w, hud_h = round(0.33 * self.width), round(0.205 * self.height)
-        self._hud_panel = self._panel(hud_w, hud_h)
-        #: Screen rectangle (x, y, w, h) (px) of the text readouts in the top-left corner.
-        self.hud_rect = (round(0.015 * self.width), round(0.02 * self.height), hud_w, hud_h)
-        inset = round(min(0.3 * self.height, 0.26 * self.width))
-        #: Screen rectangle (x, y, w, h) (px) of the wind inset in the top-right corner.
-        self.wind_inset_rect = (
-            self.width - inset - round(0.015 * self.width),
-            round(0.02 * self.height),
-            inset,
-            inset,
-        )
-        self._wind_panel = self._panel(inset, inset)
-        self.window: pygame.Surface | None = None
-        self.clock: pygame.time.Clock | None = None
 
     # ---------------------------------------------------------------------------------------------
     # public API
@@ -867,7 +879,6 @@ class CraneRenderer:
     ) -> None:
         """Back-face culled, flat-shaded faces of all boxes, the line segments and the target marker
         (at world point ``marker``, m), far to near."""
-        import pygame
 
         cam = self._camera
         nb = len(boxes)
@@ -904,6 +915,23 @@ class CraneRenderer:
                 zip(polys, fills[bi, fi].tolist(), edges[bi, fi].tolist(), long_only[bi].tolist()),
             )
         ]
+        items += self._line_items(lines)
+        if marker is not None:
+            mxy, md = cam.project(marker)
+            if md[0] > 0.5:
+                # a little nearer than its point, so the load reaching the target still shows it
+                items.append((float(md[0]) - 1.0, 2, (float(mxy[0, 0]), float(mxy[0, 1]))))
+        items.sort(key=lambda it: -it[0])
+
+        self._draw_items(items)
+
+    def _line_items(
+        self, lines: list[tuple[np.ndarray, np.ndarray, tuple[int, int, int], int]]
+    ) -> list[tuple[float, int, Any]]:
+        """The line segments (world end points, m) cut into pieces of at most 2.5 m, each with its
+        depth, so that they sort among the faces."""
+        cam = self._camera
+        items: list[tuple[float, int, Any]] = []
         for p0, p1, color, width in lines:
             length = float(np.linalg.norm(p1 - p0))
             n = max(1, math.ceil(length / 2.5))
@@ -913,12 +941,11 @@ class CraneRenderer:
             for k in range(n):
                 if min(sd[k], sd[k + 1]) > 0.5:
                     items.append((float((sd[k] + sd[k + 1]) / 2), 1, (sxy[k], sxy[k + 1], color, width)))
-        if marker is not None:
-            mxy, md = cam.project(marker)
-            if md[0] > 0.5:
-                # a little nearer than its point, so the load reaching the target still shows it
-                items.append((float(md[0]) - 1.0, 2, (float(mxy[0, 0]), float(mxy[0, 1]))))
-        items.sort(key=lambda it: -it[0])
+        return items
+
+    def _draw_items(self, items: list[tuple[float, int, Any]]) -> None:
+        """Draw the sorted items: faces (kind 0), line pieces (1) and the target marker (2)."""
+        import pygame  # optional: the render extra
 
         surf = self.surface
         for _, kind, data in items:

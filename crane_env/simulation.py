@@ -322,8 +322,7 @@ def simulate(
     Raises:
         ValueError: for invalid arguments, naming the argument.
     """
-    if method not in METHODS:
-        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+    _check_method(method)
     plan = plan_open_loop(
         controls,
         duration=duration,
@@ -338,8 +337,34 @@ def simulate(
         initial_bryant=initial_bryant,
         initial_omega=initial_omega,
     )
-    y0, q, qd, qdd, winds, model, dt = plan.y0, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, plan.dt
-    n = qdd.shape[0]
+    sample_dt, substeps = _check_sampling(sample_dt, duration, substeps, method, rtol, atol)
+    sample_times = np.arange(math.floor(duration / sample_dt + 1e-9) + 1) * sample_dt
+    if method in _DEFAULT_SUBSTEPS:
+        times, states, periods, code, t_fail, n_rhs = _integrate_fixed(plan, method, substeps, sample_dt)
+    else:
+        times, states, periods, code, t_fail, n_rhs = _integrate_adaptive(
+            plan, method, sample_times, rtol, atol, progress
+        )
+    failure = FAILURE_NAMES[code]
+    if failure is not None:
+        warnings.warn(f"simulate: stopped by {failure} at t = {t_fail:.3f} s", RuntimeWarning, stacklevel=2)
+    return _result(plan, method, times, states, periods, failure, t_fail, n_rhs)
+
+
+#: (sample times (s), states, control periods, failure code, failure time (s), right-hand-side evaluations)
+_Integrated = tuple[np.ndarray, np.ndarray, np.ndarray, int, float, int]
+
+
+def _check_method(method: str) -> None:
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+
+
+def _check_sampling(
+    sample_dt: float, duration: float, substeps: int | None, method: str, rtol: float, atol: float
+) -> tuple[float, int]:
+    """``sample_dt`` (s) and ``substeps`` validated (the method's default substeps for None), and the
+    tolerances; ValueError naming the argument."""
     # numpy scalars are numbers too (numbers.Real); bools are not
     if (
         isinstance(sample_dt, (bool, np.bool_))
@@ -347,7 +372,6 @@ def simulate(
         or not (math.isfinite(sample_dt) and 0 < sample_dt <= duration)
     ):
         raise ValueError(f"sample_dt: must lie in (0, duration], got {sample_dt!r}")
-    sample_dt = float(sample_dt)
     if substeps is None:
         substeps = _DEFAULT_SUBSTEPS.get(method, 1)
     if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
@@ -355,54 +379,71 @@ def simulate(
     for name, tol in (("rtol", rtol), ("atol", atol)):
         if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"{name}: must be > 0, got {tol!r}")
+    return float(sample_dt), int(substeps)
 
-    n_samples = math.floor(duration / sample_dt + 1e-9) + 1
-    sample_times = np.arange(n_samples) * sample_dt
-    if method in _DEFAULT_SUBSTEPS:
-        stride = _whole_periods(sample_dt, dt, "sample_dt")
-        scheme = SCHEME_DP5 if method == "dp5" else SCHEME_RK4
-        states_all, code, done, t_fail = rollout_fixed(
-            y0, q, qd, qdd, winds, model, dt, int(substeps), scheme
-        )
-        idx = np.arange(0, done + 1, stride)
-        times, states = idx * dt, states_all[idx]
-        periods = np.maximum(idx - 1, 0)
-        # dp5: a fresh first stage per period (the accelerations and wind jump there), then six per step
-        n_rhs = (4 * int(substeps) if method == "rk4" else 6 * int(substeps) + 1) * done
-    else:
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
 
-            bar = tqdm(total=n, desc=f"simulate ({method})", unit="period", leave=False)
-        try:
-            sol = integrate_accurate(
-                y0,
-                q,
-                qd,
-                qdd,
-                winds,
-                model,
-                dt,
-                sample_times,
-                method="DOP853" if method == "accurate" else "RK45",
-                rtol=rtol if method == "accurate" else 1e-3,
-                atol=atol if method == "accurate" else 1e-6,
-                max_step=math.inf if method == "accurate" else 1e-3,
-                progress=bar,
-            )
-        finally:
-            if bar is not None:
-                bar.close()
-        times, states, periods = sol.times, sol.states, sol.periods
-        code, t_fail, n_rhs = sol.failure, sol.failure_time, sol.n_rhs
-
-    joints, joint_vel, obs, aux, energy = evaluate_samples(
-        times, states, periods, q, qd, qdd, winds, model, dt
+def _integrate_fixed(plan: OpenLoopPlan, method: str, substeps: int, sample_dt: float) -> _Integrated:
+    """The numba core's fixed-step rollout (``"dp5"``, ``"rk4"``), sampled every ``sample_dt``:
+    (times, states, periods, failure code, failure time, right-hand-side evaluations)."""
+    dt = plan.dt
+    stride = _whole_periods(sample_dt, dt, "sample_dt")
+    scheme = SCHEME_DP5 if method == "dp5" else SCHEME_RK4
+    states_all, code, done, t_fail = rollout_fixed(
+        plan.y0, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, dt, substeps, scheme
     )
-    failure = FAILURE_NAMES[code]
-    if failure is not None:
-        warnings.warn(f"simulate: stopped by {failure} at t = {t_fail:.3f} s", RuntimeWarning, stacklevel=2)
+    idx = np.arange(0, done + 1, stride)
+    # dp5: a fresh first stage per period (the accelerations and wind jump there), then six per step
+    n_rhs = (4 * substeps if method == "rk4" else 6 * substeps + 1) * done
+    return idx * dt, states_all[idx], np.maximum(idx - 1, 0), code, t_fail, n_rhs
+
+
+def _integrate_adaptive(
+    plan: OpenLoopPlan, method: str, sample_times: np.ndarray, rtol: float, atol: float, progress: bool
+) -> _Integrated:
+    """SciPy's adaptive solvers (``"accurate"``: DOP853; ``"paper"``: RK45 capped at 1 ms, Matlab's
+    default tolerances), at ``sample_times``: as :func:`_integrate_fixed`."""
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm  # optional: the plot extra
+
+        bar = tqdm(total=plan.qdd.shape[0], desc=f"simulate ({method})", unit="period", leave=False)
+    accurate = method == "accurate"
+    try:
+        sol = integrate_accurate(
+            plan.y0,
+            plan.q,
+            plan.qd,
+            plan.qdd,
+            plan.winds,
+            plan.model,
+            plan.dt,
+            sample_times,
+            method="DOP853" if accurate else "RK45",
+            rtol=rtol if accurate else 1e-3,
+            atol=atol if accurate else 1e-6,
+            max_step=math.inf if accurate else 1e-3,
+            progress=bar,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return sol.times, sol.states, sol.periods, sol.failure, sol.failure_time, sol.n_rhs
+
+
+def _result(
+    plan: OpenLoopPlan,
+    method: str,
+    times: np.ndarray,
+    states: np.ndarray,
+    periods: np.ndarray,
+    failure: str | None,
+    t_fail: float,
+    n_rhs: int,
+) -> SimulationResult:
+    """The samples' derived quantities (positions, forces, energy) as a :class:`SimulationResult`."""
+    joints, joint_vel, obs, aux, energy = evaluate_samples(
+        times, states, periods, plan.q, plan.qd, plan.qdd, plan.winds, plan.model, plan.dt
+    )
     return SimulationResult(
         t=times,
         com=obs[:, dyn.OBS_COM : dyn.OBS_COM + 3],
