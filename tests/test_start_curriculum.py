@@ -136,6 +136,21 @@ def test_curriculum_draws_the_line_and_the_task_share() -> None:
     np.testing.assert_array_equal(again.drawn, spread.drawn)  # the seed repeats the draws
 
 
+def test_a_narrow_spread_draws_the_frontier() -> None:
+    """spread 0 puts every non-task episode at α_max; spread 0.4 at α in [0.6, 1]·α_max."""
+    venv = CraneWindSB3VecEnv(num_envs=2, num_threads=1)
+    frontier = StartCurriculum(start=0.5, task_share=0.0, levels=10, spread=0.0, seed=2)
+    frontier.bind(venv.venv)
+    assert {frontier.draw(0).start_fraction for _ in range(50)} == {0.5}
+    band = StartCurriculum(start=1.0, task_share=0.0, levels=10, spread=0.4, seed=2)
+    band.bind(venv.venv)
+    for _ in range(400):
+        band.draw(0)
+    assert int(band.drawn[6:].sum()) == 400 and np.all(band.drawn[6:] > 0)
+    with pytest.raises(ValueError, match="spread"):
+        StartCurriculum(spread=1.5)
+
+
 def test_train_py_runs_the_curriculum_from_the_callback_key(tmp_path: Path) -> None:
     """A CraneWind-v0 block with StartCurriculum trains on the native batch; the episodes that start
     after the first autoresets are nearer the target; a bad argument stops before any work (exit 2)."""

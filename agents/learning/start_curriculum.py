@@ -10,10 +10,13 @@ target must find it by exploring from 15 m away. Here each training episode's st
 track draws), the env's ``start_fraction`` option (:func:`crane_env.envs.episode.moved_start`), the
 load hanging at rest below the boom tip as at every start. α is drawn per episode, per
 sub-environment: with probability ``task_share`` α = 1 (the track's task itself, so the real task is
-always in the batch), else uniform on [0, α_max], where α_max grows linearly from ``start`` at
+always in the batch), else uniform on [(1 − spread)·α_max, α_max], where α_max grows linearly from ``start`` at
 ``begin`` to 1 at ``finish`` (fractions of the run: its steps, or the wall-time budget of
 ``--max-minutes`` if that is further along, as :class:`~agents.learning.log_std_schedule.LogStdSchedule`).
 α is rounded to a grid of ``levels`` steps, so each level's options are built (and validated) once.
+``spread`` 1 (the default) draws the whole segment from the target, so the mean start stays near
+α_max / 2; ``spread`` 0 puts every non-task episode at the frontier α_max, so once α_max reaches 1
+the batch is the task itself.
 
 Training only: it sets the training batch's
 :attr:`~crane_env.envs.crane_wind_vector.CraneWindVectorEnv.autoreset_options` hook, which draws the
@@ -71,6 +74,8 @@ class StartCurriculum(BaseCallback):
             (0 <= begin < finish <= 1).
         task_share: the probability (0–1) that an episode is the track's task itself (α = 1).
         levels: the grid of α (an integer >= 1: α in {0, 1/levels, ..., 1}).
+        spread: the width (0–1) of the non-task draw below α_max, as a fraction of α_max: α uniform
+            on [(1 − spread)·α_max, α_max] (1: from the target; 0: α_max itself).
         seed: the seed of the curriculum's own draws (so a run's sequence of start poses repeats).
 
     ValueError naming the argument for an invalid one; at the start of training, ValueError if the
@@ -85,6 +90,7 @@ class StartCurriculum(BaseCallback):
         finish: float = 0.6,
         task_share: float = 0.25,
         levels: int = 20,
+        spread: float = 1.0,
         seed: int = 0,
         verbose: int = 0,
     ) -> None:
@@ -98,6 +104,7 @@ class StartCurriculum(BaseCallback):
         if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
             raise ValueError(f"levels: expected an integer >= 1, got {levels!r}")
         self.levels = levels
+        self.spread = _fraction(spread, "spread")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {seed!r}")
         self.rng = np.random.default_rng(seed)
@@ -140,7 +147,7 @@ class StartCurriculum(BaseCallback):
         if self.rng.random() < self.task_share:
             k = self.levels
         else:
-            k = round(self.rng.random() * self.alpha_max * self.levels)
+            k = round((1.0 - self.spread + self.spread * self.rng.random()) * self.alpha_max * self.levels)
         self.drawn[k] += 1
         return self._options[k]
 
