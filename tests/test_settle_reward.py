@@ -110,12 +110,15 @@ def test_the_selection_curve_plots_every_checkpoint_and_refuses_another_file(tmp
 
     from agents.learning import learning_curve
 
-    scores = [
+    scores = [  # a checkpoint with no settled episode ranks with an infinite excess: a gap in the plot
         {"steps": s, "success_rate": r, "median_settle_excess": e}
-        for s, r, e in ((100, 0.8, 3.0), (200, 0.9, 2.5))
+        for s, r, e in ((50, 0.0, float("inf")), (100, 0.8, 3.0), (200, 0.9, 2.5))
     ]
     data = {"episodes": 20, "seed": 1000, "tracks": ["paper"], "best": scores[1], "scores": scores}
-    data["against"] = [{"agent": "lqr_fast", "success_rate": 0.85, "median_settle_excess": 2.8}]
+    data["against"] = [
+        {"agent": "lqr_fast", "success_rate": 0.85, "median_settle_excess": 2.8},
+        {"agent": "zero", "success_rate": 0.0, "median_settle_excess": float("inf")},
+    ]
     path = tmp_path / "run" / "selection.json"
     path.parent.mkdir()
     path.write_text(json.dumps(data))

@@ -167,14 +167,14 @@ def plot_selection_curves(selections: list[Path], out: Path, title: str | None =
         steps = np.array([s["steps"] for s in scores], dtype=float)
         label = path.parent.name
         success = 100 * np.array([s["success_rate"] for s in scores])
-        excess = np.array([s.get(_EXCESS, s["median_settle_excess"]) for s in scores], dtype=float)
+        excess = np.array([_finite(s.get(_EXCESS, s["median_settle_excess"])) for s in scores], dtype=float)
         (line,) = ax_s.plot(steps, success, "o-", ms=3, label=label)
         ax_t.plot(steps, excess, "o-", ms=3, color=line.get_color(), label=label)
         best = data["best"]
         ax_s.plot([best["steps"]], [100 * best["success_rate"]], "*", ms=12, color=line.get_color())
         ax_t.plot(
             [best["steps"]],
-            [best.get(_EXCESS, best["median_settle_excess"])],
+            [_finite(best.get(_EXCESS, best["median_settle_excess"]))],
             "*",
             ms=12,
             color=line.get_color(),
@@ -184,9 +184,9 @@ def plot_selection_curves(selections: list[Path], out: Path, title: str | None =
                 continue
             lines_done.add(ref["agent"])
             ax_s.axhline(100 * ref["success_rate"], color=color, ls=ls, lw=1.2, label=ref["agent"])
-            ax_t.axhline(
-                ref.get(_EXCESS, ref["median_settle_excess"]), color=color, ls=ls, lw=1.2, label=ref["agent"]
-            )
+            ref_excess = _finite(ref.get(_EXCESS, ref["median_settle_excess"]))
+            if not math.isnan(ref_excess):  # an agent that never settles has no line to draw there
+                ax_t.axhline(ref_excess, color=color, ls=ls, lw=1.2, label=ref["agent"])
     ax_s.set_ylabel("strict success, %")
     ax_t.set_ylabel("settle excess t_s − T*, s (track medians' mean)")
     for ax in (ax_s, ax_t):
@@ -207,6 +207,16 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _is_excess(value: Any) -> bool:
+    """A settle excess (s): a number, or +inf where no episode settled (select_checkpoint's rank)."""
+    return _is_number(value) or (isinstance(value, float) and value == math.inf)
+
+
+def _finite(value: float) -> float:
+    """``value``, or NaN for an infinite one: a gap in the plot (no episode settled)."""
+    return value if math.isfinite(value) else math.nan
+
+
 def _score_problem(score: Any, where: str) -> str | None:
     """None if ``score`` (one entry of a selection.json) holds what the plot reads, else what not."""
     if not isinstance(score, dict):
@@ -215,7 +225,7 @@ def _score_problem(score: Any, where: str) -> str | None:
         return f"{where} has no number 'steps'"
     if not _is_number(score.get("success_rate")):
         return f"{where} has no number 'success_rate'"
-    if not _is_number(score.get(_EXCESS, score.get("median_settle_excess"))):
+    if not _is_excess(score.get(_EXCESS, score.get("median_settle_excess"))):
         return f"{where} has no number {_EXCESS!r} nor 'median_settle_excess'"
     return None
 
