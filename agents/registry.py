@@ -119,11 +119,12 @@ REGISTRY: dict[str, AgentEntry] = {
             "sac_residual", "residual", "SAC per-step residual on lqr_fast, every track", model="sac_residual"
         ),
         AgentEntry(
-            "ppo_plain", "plain", "plain PPO, no reference controller, every track", model="ppo_plain"
+            "ppo_plain",
+            "plain",
+            "plain PPO, no controller inside, trained on the paper track",
+            model="ppo_plain",
         ),
-        AgentEntry(
-            "mlp_distilled", "distilled", "ppo_plain's network imitating lqr_fast", model="mlp_distilled"
-        ),
+        AgentEntry("mlp_distilled", "distilled", "an MLP policy imitating lqr_fast", model="mlp_distilled"),
     )
 }
 #: Old names kept for one release: each loads its new name with a DeprecationWarning.
@@ -172,8 +173,9 @@ def load_agent(name_or_path: str | Path) -> Agent:
       the LQR's clock (``1.1 + 0.3·a₅``), trained on minus the settle time
       (:mod:`agents.learning.residual`, :mod:`agents.learning.settle_reward`). ``"ppo"`` and
       ``"sac"`` are their old names, kept for one release (a DeprecationWarning);
-    * ``"ppo_plain"``: a PPO policy alone, with no reference controller, shipped for comparison;
-      ``"mlp_distilled"``: that policy class trained by imitation of ``lqr_fast``
+    * ``"ppo_plain"``: a PPO policy alone, with no reference controller, trained from scratch on the
+      paper track with training-only aids (``agents/learning/hyperparams/ppo_plain.yml``);
+      ``"mlp_distilled"``: an SB3 MLP policy trained by imitation of ``lqr_fast``
       (:mod:`agents.learning.distill`), the plain pipeline's reference;
     * a path: a run folder of ``train.py``, a model zip in it, or an rl-zoo3 log folder such as
       ``logs/ppo/CraneWind-v0_1`` (a residual or scheduled run comes back as reference + policy,

@@ -13,7 +13,7 @@ the same process, since timings on a shared machine are noisy. A residual block 
 in the loop.
 
     python benchmarks/bench_training.py --config ppo.yml --env CraneWindMixture-v0 --threads 1   # the residual
-    python benchmarks/bench_training.py [--config ppo_plain.yml] [--env CraneWindMixture-v0]
+    python benchmarks/bench_training.py [--config ppo_plain.yml] [--env CraneWind-v0]
         [--algo ppo] [--steps 300000] [--threads 1,2] [--figure benchmarks/figures/bench_training.png]
         [--json out.json]
 """

@@ -92,7 +92,7 @@ def test_the_old_names_load_the_renamed_residuals_with_a_warning(old: str, new: 
 SHIPPED_CONFIGS = {
     "ppo_residual": ("ppo.yml", "CraneWindMixture-v0"),
     "sac_residual": ("sac.yml", "CraneWindMixture-v0"),
-    "ppo_plain": ("ppo_plain.yml", "CraneWindMixture-v0"),
+    "ppo_plain": ("ppo_plain.yml", "CraneWind-v0"),
 }
 #: what each shipped model is: a per-step residual on lqr_fast, a clock schedule of it, or plain
 SHIPPED_KINDS = {
@@ -109,13 +109,14 @@ def test_shipped_models_load_and_act(name: str) -> None:
     infos = _episode(agent, steps=100)
     assert len(infos) > 1
     meta = json.loads((agents.MODELS_DIR / name / "run.json").read_text())
-    # the generalists: trained on every track; ppo and sac are per-step residuals on lqr_fast with its
+    # ppo and sac are per-step residuals on lqr_fast with its
     # clock (since 2026-12-21; clock schedules before), the plain one is the policy alone
     from agents.learning.clock_schedule import ScheduledAgent
     from agents.learning.residual import ResidualAgent
 
-    assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
     kind = SHIPPED_KINDS[name]
+    # the residuals trained on every track; the plain PPO on the paper track (docs/studies/plain-stages.md)
+    assert meta["hyperparams"]["env_id"] == ("CraneWind-v0" if kind == "plain" else "CraneWindMixture-v0")
     assert agents.kind_of(name) == kind  # what the leaderboard's kind column says
     if kind == "distilled":  # imitation of lqr_fast (agents.learning.distill): no train.py config
         assert not meta.get("schedule") and not meta.get("residual")

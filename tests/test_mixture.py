@@ -26,7 +26,10 @@ EXPERIMENTS = ROOT / "experiments" / "hyperparams"
 GENERALIST_CONFIGS = {
     "ppo.yml": (HYPERPARAMS / "ppo.yml", "settle"),  # the shipped ppo
     "sac.yml": (HYPERPARAMS / "sac.yml", "settle"),  # the shipped sac
-    "ppo_plain.yml": (HYPERPARAMS / "ppo_plain.yml", "plain"),  # the shipped ppo_plain
+    "ppo_plain_generalist.yml": (
+        EXPERIMENTS / "ppo_plain_generalist.yml",
+        "plain",
+    ),  # ppo_plain until 2026-12-21
     "ppo_generalist.yml": (EXPERIMENTS / "ppo_generalist.yml", "residual"),
     "sac_generalist.yml": (EXPERIMENTS / "sac_generalist.yml", "residual"),
     "ppo_clock_generalist.yml": (EXPERIMENTS / "ppo_clock_generalist.yml", "clocked"),
@@ -257,7 +260,8 @@ ZOO_RUNS: dict[tuple[Path, str], tuple[int, dict[str, int], tuple[int, ...]]] = 
         (5,),
     ),
     (EXPERIMENTS / "sac_schedule.yml", "CraneWindMixture-v0"): (8, {"learning_starts": 4}, (1,)),
-    (HYPERPARAMS / "ppo_plain.yml", "CraneWindMixture-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),
+    # the shipped plain PPO: the curve, the features, the bonus and the frontier start curriculum
+    (HYPERPARAMS / "ppo_plain.yml", "CraneWind-v0"): (256, {"n_steps": 128, "batch_size": 64}, (4,)),
     # the plain paper stages: the curve, the features, the bonus and the start curriculum on rl-zoo3's batch
     (EXPERIMENTS / "ppo_plain_paper_stages.yml", "CraneWind-v0"): (
         256,

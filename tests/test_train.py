@@ -24,6 +24,8 @@ import agents
 from crane_env.envs.contract import OBSERVATION
 
 ROOT = Path(__file__).resolve().parent.parent
+#: the plain PPO for every track at once (experiments/): a generalist block of its own
+GENERALIST = ROOT / "experiments" / "hyperparams" / "ppo_plain_generalist.yml"
 
 
 def _default_sigint() -> None:
@@ -544,7 +546,7 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
     out = tmp_path / "plain"
     # --eval-freq 64: an evaluation at 128 steps, inside the first rollout (also within 6 s when loaded)
     res = _run(
-        "--algo", "ppo", "--config", "ppo_plain.yml", "--env", "CraneWindMixture-v0", "--n-envs", "2",
+        "--algo", "ppo", "--config", str(GENERALIST), "--env", "CraneWindMixture-v0", "--n-envs", "2",
         "--timesteps", "100000000",
         "--max-minutes", "0.1", "--out", str(out), "--eval-freq", "64", "--eval-episodes", "1",
         "--override", '{"n_steps": 128, "batch_size": 64}',
@@ -552,7 +554,7 @@ def test_a_short_generalist_run_trains_on_the_mixture_and_stops_on_the_wall_cloc
     assert res.returncode == 0, res.stderr[-2000:]
     meta = json.loads((out / "run.json").read_text())
     assert meta["hyperparams"]["env_id"] == "CraneWindMixture-v0"
-    assert meta["config"] == "agents/learning/hyperparams/ppo_plain.yml"  # the same on any machine
+    assert meta["config"] == str(GENERALIST)  # a file outside the package: as given
     assert 0 < meta["final_timesteps"] < 100_000_000  # stopped by the clock, not the step count
     assert 6.0 <= meta["wall_time_s"] < 120.0
     with np.load(out / "evaluations.npz") as ev:

@@ -71,7 +71,7 @@ def run_report(
         "  checkpoint on selection seeds:",
         "    python train.py --algo ppo --env CraneWindMixture-v0 --seed 1 --out runs/ppo_residual --max-minutes 50",
         "    python train.py --algo sac --env CraneWindMixture-v0 --seed 1 --out runs/sac_residual --max-minutes 50",
-        "    python train.py --config ppo_plain.yml --seed 1 --out runs/ppo_plain --max-minutes 50",
+        "    python train.py --config ppo_plain.yml --seed 1 --out runs/ppo_plain --max-minutes 45",
         (
             "    python -m agents.learning.select_checkpoint runs/ppo_residual --out runs/ppo_residual/selected "
             "--against lqr_fast,ppo_residual"
