@@ -3,8 +3,9 @@ the README's environment quick start from a directory outside the checkout.
 
     python benchmarks/fresh_install.py [--extras ""] [--keep DIR]
 
-Slow (minutes: pip resolves and installs numpy, scipy, gymnasium and numba, and the first step
-compiles the numba core), so it is a script here and not a test: ``.ci/run`` does not run it.
+Slow (pip resolves and installs numpy, scipy, gymnasium and numba, and the first step compiles the
+numba core), so it is a script and not a pytest test: ``.ci/run`` runs it last, when pip's cache
+holds the dependencies.
 It prints each stage's wall time and exits 1 if a stage fails. ``--extras render`` adds an extra
 (the quick start's ``render_mode="rgb_array"`` then renders; without it the block runs headless,
 with ``render_mode=None``).
