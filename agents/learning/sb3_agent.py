@@ -398,7 +398,7 @@ class BatchedPolicy:
 
     def __init__(self, policy: SB3Agent, num_envs: int) -> None:
         self.policy, self.num_envs = policy, num_envs
-        self.size = int(np.prod(policy.model.action_space.shape))
+        self.size = int(np.prod(policy.model.action_space.shape or (1,)))
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless: nothing to forget."""
