@@ -83,9 +83,10 @@ def format_summary(summary: Mapping[str, Any]) -> str:
         lines += [
             f"## {track}",
             "",
-            f"{first['episodes']} episodes per agent (seeds {first['seeds']}); median T* {first['median_time_bound']:.1f} s.",
+            f"{first['episodes']} episodes per agent (seeds {first['seeds']}); median T* {first['median_time_bound']:.1f} s. "
+            "Medians over the episodes (t_s over the successes); coarse: the v1 success.",
             "",
-            "| agent | success | coarse (v1) | median t_s − T* | median t_s / T* | median final error | median residual | median fine precision | median max sway | failures |",
+            "| agent | success | coarse | t_s − T* | t_s / T* | final error | residual | fine precision | max sway | failures |",
             "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for agent, s in agents.items():

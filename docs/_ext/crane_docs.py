@@ -81,11 +81,14 @@ def info() -> str:
 def tracks() -> str:
     from crane_env.envs.tracks import TRACKS
 
-    rows = ["| Track | Id | Task | Load | Wind | Options |", "|---|---|---|---|---|---|"]
+    # two tables, so that each fits a 1280 px window: what the tracks are, then the options making them
+    rows = ["| Track | Id | Task | Load | Wind |", "|---|---|---|---|---|"]
+    options = ["| Track | `CraneWindEnv` options |", "|---|---|"]
     for t in TRACKS:
-        kwargs = ", ".join(f"`{k}={v!r}`" for k, v in t.kwargs.items()) or "(defaults)"
-        rows.append(f"| `{t.name}` | `{t.id}` | {t.task} | {t.load} | {t.wind} | {kwargs} |")
-    return _model_links("\n".join(rows))
+        kwargs = ", ".join(f"`{k}={v!r}`" for k, v in t.kwargs.items()) or "(the defaults)"
+        rows.append(f"| `{t.name}` | `{t.id}` | {t.task} | {t.load} | {t.wind} |")
+        options.append(f"| `{t.name}` | {kwargs} |")
+    return _model_links("\n".join(rows) + "\n\n" + "\n".join(options))
 
 
 def seeds() -> str:
