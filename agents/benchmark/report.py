@@ -83,8 +83,11 @@ def format_summary(summary: Mapping[str, Any]) -> str:
         lines += [
             f"## {track}",
             "",
-            f"{first['episodes']} episodes per agent (seeds {first['seeds']}); median T* {first['median_time_bound']:.1f} s. "
-            "Medians over the episodes (t_s over the successes); coarse: the v1 success.",
+            (
+                f"{first['episodes']} episodes per agent (seeds {first['seeds']}); median T* "
+                f"{first['median_time_bound']:.1f} s. Medians over the episodes (t_s over the successes); "
+                "coarse: the v1 success."
+            ),
             "",
             "| agent | success | coarse | t_s − T* | t_s / T* | final error | residual | fine precision | max sway | failures |",
             "|---|---|---|---|---|---|---|---|---|---|",
