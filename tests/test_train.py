@@ -602,3 +602,20 @@ def test_selection_ranks_by_the_tracks_medians_not_a_median_pooled_over_tracks()
     slow = score(records({"paper": [1.5, 1.5, 1.5, 1.5, 1.5], "storm": [4.5, 4.5, 4.5]}))
     assert slow["median_settle_excess"] < fast["median_settle_excess"]  # pooled: misleading
     assert fast["track_settle_excess"] == 2.5 and slow["track_settle_excess"] == 3.0
+
+
+def test_help_says_how_each_shipped_model_was_trained() -> None:
+    """``train.py --help`` ends with every shipped model's training command, read from its run.json."""
+    from agents.learning.run_report import shipped_commands
+    from agents.learning.training import build_parser
+    from agents.registry import MODELS_DIR
+
+    text = shipped_commands()
+    for folder in MODELS_DIR.iterdir():
+        command = json.loads((folder / "run.json").read_text())["command"]
+        assert f"  {folder.name}: " in text and command in text, folder.name
+    assert (
+        "ppo_plain: python train.py --config ppo_plain.yml --env CraneWind-v0 --seed 7 --max-minutes 45"
+        in text
+    )
+    assert shipped_commands() in build_parser().format_help()  # the epilog, as written

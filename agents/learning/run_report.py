@@ -9,15 +9,17 @@ benchmark's strict metrics.
 
 from __future__ import annotations
 
+import json
 import shlex
 from pathlib import Path
 
 from crane_env.envs.tracks import SELECTION_SEEDS, TRACKS
 
 from ..benchmark.evaluation import evaluate
+from ..registry import MODELS_DIR
 from .sb3_agent import resolve_model, run_meta
 
-__all__ = ["run_report", "run_tracks"]
+__all__ = ["run_report", "run_tracks", "shipped_commands"]
 
 #: What a run is weighed against: the shipped residuals' reference, and no control at all.
 BASELINES = ("lqr_fast", "zero")
@@ -78,3 +80,23 @@ def run_report(
         ),
     ]
     return "\n".join(lines)
+
+
+def shipped_commands(models: Path = MODELS_DIR) -> str:
+    """How each shipped model of ``models`` was trained: the command its ``run.json`` records (the
+    models of other commands, e.g. the distilled one, say theirs too), for ``--help``."""
+    lines = []
+    for folder in sorted(p for p in models.iterdir() if (p / "run.json").is_file()):
+        try:
+            command = json.loads((folder / "run.json").read_text()).get("command")
+        except (OSError, ValueError):
+            continue
+        if command:
+            prefix = "python " if not command.startswith("python") else ""
+            lines.append(f"  {folder.name}: {prefix}{command}")
+    return (
+        "The shipped models (agents/models/) were trained by:\n"
+        + "\n".join(lines)
+        + "\nthen python -m agents.learning.select_checkpoint RUN --out agents/models/NAME on selection seeds "
+        "(each model's command, env-steps, wall time and curve: docs/training.md)."
+    )

@@ -62,7 +62,6 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from ..benchmark.cli import main as benchmark
 from ..cli_errors import CliParser
-from ..registry import MODELS_DIR
 from .run_blocks import (
     CALLBACKS,
     RESIDUAL_WRAPPER,
@@ -117,7 +116,7 @@ from .run_folder import (
     save_checkpoint,
     write_text,
 )
-from .run_report import run_report
+from .run_report import run_report, shipped_commands
 
 # the names other modules and rl-zoo3 configs reach through this module: the run's steps live in
 # run_config (what a run is), run_blocks (the block's layers), run_build (its pieces) and run_folder
@@ -162,26 +161,6 @@ __all__ = [
     "shaping_of",
     "training_wrappers_of",
 ]
-
-
-def shipped_commands(models: Path = MODELS_DIR) -> str:
-    """How each shipped model of ``models`` was trained: the command its ``run.json`` records (the
-    models of other commands, e.g. the distilled one, say theirs too), for ``--help``."""
-    lines = []
-    for folder in sorted(p for p in models.iterdir() if (p / "run.json").is_file()):
-        try:
-            command = json.loads((folder / "run.json").read_text()).get("command")
-        except (OSError, ValueError):
-            continue
-        if command:
-            prefix = "python " if not command.startswith("python") else ""
-            lines.append(f"  {folder.name}: {prefix}{command}")
-    return (
-        "The shipped models (agents/models/) were trained by:\n"
-        + "\n".join(lines)
-        + "\nthen python -m agents.learning.select_checkpoint RUN --out agents/models/NAME on selection seeds "
-        "(each model's command, env-steps, wall time and curve: docs/training.md)."
-    )
 
 
 def build_parser() -> argparse.ArgumentParser:
