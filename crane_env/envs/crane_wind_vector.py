@@ -139,23 +139,18 @@ class AdaptiveStep:
         self._countdown = self._interval
 
 
-def batch_stepper(
-    num_envs: int,
-    num_threads: int | None,
-    serial: Any = task.step_batch,
-    threaded: Any = ThreadedStep,
-) -> Any:
-    """The kernel call that steps a batch: ``serial`` (:func:`~.task.step_batch`), ``threaded(k)``
-    (the parallel kernel on ``k`` = ``num_threads`` threads) or, for None, an :class:`AdaptiveStep`
-    between the two on all of numba's threads. Batches below :data:`PARALLEL_THRESHOLD` and a numba
-    limited to one thread are always serial. Every choice gives bitwise the same results: the
-    environments are independent."""
+def batch_stepper(num_envs: int, num_threads: int | None) -> Any:
+    """The kernel call that steps a batch (a single track's or the mixture's: the same driver):
+    :func:`~.task.step_batch`, a :class:`ThreadedStep` of ``num_threads`` threads or, for None, an
+    :class:`AdaptiveStep` between the two on all of numba's threads. Batches below
+    :data:`PARALLEL_THRESHOLD` and a numba limited to one thread are always serial. Every choice
+    gives bitwise the same results: the environments are independent."""
     limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     if num_threads == 1 or num_envs < PARALLEL_THRESHOLD or limit == 1:
-        return serial
+        return task.step_batch
     if num_threads is None:
-        return AdaptiveStep((serial, threaded(limit)))
-    return threaded(num_threads)
+        return AdaptiveStep((task.step_batch, ThreadedStep(limit)))
+    return ThreadedStep(num_threads)
 
 
 class CraneWindVectorEnv(VectorEnv):
